@@ -69,6 +69,8 @@ def build_model(cfg: dict[str, Any], venv, out: Path, seed: int, resume: str | N
 
     tb = str(out / "tb") if importlib.util.find_spec("tensorboard") else None
     policy_kwargs = {"net_arch": cfg["net_arch"]}
+    if "log_std_init" in cfg:  # initial exploration noise (a residual policy wants it small)
+        policy_kwargs["log_std_init"] = float(cfg["log_std_init"])
     if resume:
         algo = PPO if cfg["algo"] == "ppo" else SAC
         return algo.load(resume, env=venv, tensorboard_log=tb, device="cpu")

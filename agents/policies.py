@@ -43,15 +43,25 @@ class NavigatorPolicy:
         if episode_start is not None and np.any(episode_start):
             self._nav = None
         env = self.env
+        if getattr(env, "residual", False):  # the environment adds the navigator itself
+            return np.zeros(env.action_space.shape, dtype=np.float32), state
         nav = self._navigator()
-        cmd = nav.command(env.sim.state, 1.0 / env.config.control_rate)
+        cmd = nav.command(env.sim.state, env.step_time)
         torque = np.asarray(cmd.wheel_torque) / env.sim.cfg.drive.max_wheel_torque
         action = torque[[0, 3]] if env.action_space.shape[0] == 2 else torque
         return np.clip(action, -1.0, 1.0).astype(np.float32), state
 
 
 class SB3Policy:
-    """A saved stable-baselines3 model (with its VecNormalize statistics if saved beside it)."""
+    """A saved stable-baselines3 model (with its VecNormalize statistics if saved beside it).
+
+    ``env_kwargs``: the environment options the model was trained with that change what its
+    observations and actions mean (action type, residual scale, control rate), read from the
+    ``config.yaml`` that ``train.py`` writes beside the model; an evaluation environment must be
+    made with them.
+    """
+
+    ENV_KEYS = ("action_type", "residual_scale", "control_rate")
 
     def __init__(self, path: str | os.PathLike) -> None:
         path = Path(path)
@@ -68,6 +78,13 @@ class SB3Policy:
                 last = exc
         else:
             raise ValueError(f"{path} is not a PPO or SAC model: {last}")
+        self.env_kwargs: dict[str, Any] = {}
+        config = path.with_name("config.yaml")
+        if config.is_file():
+            from skidsteer_env.config.base import load_yaml
+
+            env = load_yaml(config).get("env", {})
+            self.env_kwargs = {k: env[k] for k in self.ENV_KEYS if k in env}
         self.obs_rms = None
         stats = path.with_name("vecnormalize.pkl")
         if stats.is_file():

@@ -63,15 +63,18 @@ def bench(
     """Scores ``{policy: {course: {metric: value}}}`` (means over episodes)."""
     import gymnasium as gym
 
-    from agents import load_policy
+    from agents import NavigatorPolicy, SB3Policy
 
     results: dict[str, dict[str, dict[str, Any]]] = {}
     for name in policies:
         results[name] = {}
+        model = None if name == "navigator" else SB3Policy(name)
+        trained_with = model.env_kwargs if model is not None else {}  # e.g. residual actions
         for course in courses:
             env = gym.make("SkidSteer/CourseFollowing-v0", course=course, max_distance=max_distance,
-                           max_episode_time=_time_limit(course, max_distance))  # fmt: skip
-            policy = load_policy(name, env)
+                           max_episode_time=_time_limit(course, max_distance),
+                           **trained_with)  # fmt: skip
+            policy = model or NavigatorPolicy(env)
             runs = [run_episode(env, policy, seed + k) for k in range(episodes)]
             env.close()
             row: dict[str, Any] = {m: float(np.mean([r[m] for r in runs])) for m in METRICS}

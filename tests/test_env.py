@@ -141,3 +141,68 @@ def test_training_smoke_run_saves_a_model_that_loads_and_predicts(tmp_path):
     action, _ = policy.predict(obs, deterministic=True)
     assert env.action_space.contains(np.asarray(action, dtype=np.float32))
     env.close()
+
+
+def _drive(env, policy, steps: int) -> tuple[np.ndarray, list[dict]]:
+    obs, _ = env.reset(seed=5)
+    path, infos = [], []
+    for _ in range(steps):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        path.append(env.unwrapped.sim.state.position[:2].copy())
+        infos.append(info)
+        if terminated or truncated:
+            break
+    return np.array(path), infos
+
+
+def test_a_zero_residual_drives_as_the_navigator_does():
+    kwargs = {"course": "perryman-a", "max_distance": 60.0}
+    nav_env = gym.make(ENV_ID, **kwargs)
+    res_env = gym.make(ENV_ID, action_type="residual", **kwargs)
+    assert res_env.observation_space.shape == (29,)
+    nav_path, _ = _drive(nav_env, NavigatorPolicy(nav_env), 200)
+
+    class Zero:
+        def predict(self, obs):
+            # the observation carries the navigator's torques this step, within the torque range
+            assert np.all(np.abs(obs[27:]) <= 1.0)
+            return np.zeros(2, dtype=np.float32), None
+
+    res_path, infos = _drive(res_env, Zero(), 200)
+    nav_env.close()
+    res_env.close()
+    assert len(res_path) == len(nav_path) and infos[-1]["outcome"] == "completed"
+    # the only difference: the sides action is rounded to float32 on its way in
+    assert np.max(np.linalg.norm(res_path - nav_path, axis=1)) < 0.01
+
+
+def test_residual_actions_change_the_drive_within_their_scale():
+    env = gym.make(ENV_ID, action_type="residual", residual_scale=0.1, **SHORT)
+    env.reset(seed=0)
+    sim = env.unwrapped.sim
+    base = env.unwrapped._base_torque.copy()
+    env.step(np.array([1.0, -1.0], dtype=np.float32))
+    max_torque = sim.cfg.drive.max_wheel_torque
+    requested = sim.command.wheel_torque[[0, 3]]
+    np.testing.assert_allclose(requested, np.clip(base + [0.1 * max_torque, -0.1 * max_torque],
+                                                  -max_torque, max_torque))  # fmt: skip
+    env.close()
+    with pytest.raises(ValueError, match="residual_scale"):
+        gym.make(ENV_ID, action_type="residual", residual_scale=0.0, **SHORT)
+
+
+def test_progress_reward_is_capped_at_the_speed_target():
+    """Full throttle earns no more progress per step than driving at the target speed."""
+    env = gym.make(ENV_ID, course="flat", target_speed=3.0, max_distance=200.0)
+    env.reset(seed=0)
+    progress, speeds = [], []
+    for _ in range(120):
+        _, _, terminated, truncated, info = env.step(np.ones(2, dtype=np.float32))
+        progress.append(info["reward_terms"]["progress"])
+        speeds.append(info["speed_m_s"])
+        if terminated or truncated:
+            break
+    env.close()
+    assert max(speeds) > 6.0  # well beyond the target
+    assert max(progress) == pytest.approx(1.0) and min(progress[-10:]) == pytest.approx(1.0)

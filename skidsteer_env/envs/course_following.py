@@ -19,17 +19,21 @@ Observation (float32 Box, each entry scaled to about [-1, 1], clipped to [-10, 1
 | 19 | speed target | / 25 m/s |
 | 20-25 | wheel speeds LF..RR | / 60 rad/s |
 | 26 | battery state of charge | 0..1 |
+| 27, 28 | ``action_type="residual"`` only: the navigator's left, right torque this step | / max |
 
 Action (Box [-1, 1]): ``action_type="sides"`` (default) two values, left and right torque, the
 same on the three wheels of a side; ``"six"`` one per wheel (LF LM LR RF RM RR). A value times
 ``max_wheel_torque`` is the wheel torque requested of the motors (negative: braking, which the
-power system regenerates).
+power system regenerates). ``"residual"``: two values added, times ``residual_scale *
+max_wheel_torque``, to the left and right torques of the waypoint navigator (residual policy
+learning, Silver et al. 2018, arXiv:1812.06298: the agent starts from the classical controller
+and learns corrections to it; a zero action drives exactly as the navigator does).
 
 Reward per step, each term in ``info["reward_terms"]`` (weights are options):
 
 | term | value |
 |---|---|
-| progress | w * distance gained along the path / (speed target * step time) |
+| progress | w * distance gained along the path / (speed target * step time), at most w |
 | cross_track | -w * abs(lateral error) / 1 m |
 | heading | -w * abs(heading error) / 1 rad |
 | energy | -w * electrical energy drawn from the bus this step / 100 kJ |
@@ -62,7 +66,8 @@ from skidsteer_env.sim import Simulator
 from skidsteer_env.vehicle.drive import LEFT, DriveCommand
 
 LOOKAHEAD_M = (5.0, 10.0, 15.0, 20.0, 25.0)
-OBS_SIZE = 27
+OBS_SIZE = 27  # 29 with action_type="residual"
+ACTION_TYPES = ("sides", "six", "residual")
 
 
 @dataclass(frozen=True)
@@ -98,7 +103,8 @@ class CourseFollowingConfig:
     vehicle: str | VehicleConfig = "prototype"
     overrides: dict[str, Any] = field(default_factory=dict)
     control_rate: float = 20.0  # Hz: the navigator's rate, so baseline and agents act alike
-    action_type: str = "sides"  # "sides" or "six"
+    action_type: str = "sides"  # "sides", "six" or "residual" (on top of the navigator)
+    residual_scale: float = 0.2  # residual actions: fraction of the maximum wheel torque
     reward: RewardWeights = field(default_factory=RewardWeights)
     randomise: Randomisation = field(default_factory=Randomisation)
     max_episode_time: float = 120.0  # s
@@ -124,8 +130,10 @@ class CourseFollowingEnv(gym.Env):
             allowed = ", ".join(CourseFollowingConfig.__dataclass_fields__)
             raise TypeError(f"unknown options {sorted(unknown)}; allowed: {allowed}")
         self.config = cfg = CourseFollowingConfig(**kwargs)
-        if cfg.action_type not in ("sides", "six"):
-            raise ValueError(f"action_type must be 'sides' or 'six', got {cfg.action_type!r}")
+        if cfg.action_type not in ACTION_TYPES:
+            raise ValueError(f"action_type must be one of {ACTION_TYPES}, got {cfg.action_type!r}")
+        if not 0.0 < cfg.residual_scale <= 2.0:
+            raise ValueError(f"residual_scale must be in (0, 2], got {cfg.residual_scale}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}")
         if not 0.5 <= cfg.control_rate <= 100.0:
@@ -134,9 +142,11 @@ class CourseFollowingEnv(gym.Env):
         self.metadata = dict(self.metadata, render_fps=cfg.control_rate)
         base = cfg.vehicle if isinstance(cfg.vehicle, VehicleConfig) else load_vehicle(cfg.vehicle)
         self.base_vehicle = with_overrides(base, cfg.overrides) if cfg.overrides else base
-        n_act = 2 if cfg.action_type == "sides" else 6
+        self.residual = cfg.action_type == "residual"
+        n_act = 6 if cfg.action_type == "six" else 2
+        n_obs = OBS_SIZE + 2 * self.residual
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
-        self.observation_space = gym.spaces.Box(-10.0, 10.0, shape=(OBS_SIZE,), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(-10.0, 10.0, shape=(n_obs,), dtype=np.float32)
         self._fixed_course: Course | None = None
         if cfg.course != "random":
             course = load_course(cfg.course)
@@ -173,6 +183,7 @@ class CourseFollowingEnv(gym.Env):
         self._update_tracking()
         self._s_prev = self.navigator.errors.s
         self.episode_time = 0.0
+        self._base_torque = self._navigator_torque()
         return self._observation(), self._info({})
 
     def _build(self, course: Course, rng: np.random.Generator) -> None:
@@ -211,7 +222,11 @@ class CourseFollowingEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         cfg, sim = self.config, self.sim
         a = np.clip(np.asarray(action, dtype=np.float32).reshape(self.action_space.shape), -1, 1)
-        torque = a.astype(float) * sim.cfg.drive.max_wheel_torque
+        max_torque = sim.cfg.drive.max_wheel_torque
+        torque = a.astype(float) * max_torque
+        if self.residual:
+            torque = self._base_torque + cfg.residual_scale * torque
+            torque = np.clip(torque, -max_torque, max_torque)
         wheel = np.where(LEFT, torque[0], torque[1]) if a.shape[0] == 2 else torque
         sim.step(DriveCommand(wheel_torque=wheel), self._substeps)
         dt = self._substeps * sim.dt
@@ -221,7 +236,8 @@ class CourseFollowingEnv(gym.Env):
         self._bus_energy += energy_j
         self._update_tracking()
         e, st = self.navigator.errors, sim.state
-        progress = e.s - self._s_prev
+        # progress beyond the speed target earns nothing: the target is the task, not a floor
+        progress = min(e.s - self._s_prev, self.target_speed * dt)
         self._s_prev = e.s
         roll, pitch = float(st.rpy[0]), float(st.rpy[1])
         excess = max(abs(roll) - math.radians(15.0), 0) + max(abs(pitch) - math.radians(15.0), 0)
@@ -248,9 +264,24 @@ class CourseFollowingEnv(gym.Env):
             terms["terminal"] = -w.terminal
         reward = float(sum(terms.values()))
         info = self._info(terms, self.monitor.reason if ended else None)
+        if not ended:
+            self._base_torque = self._navigator_torque()
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, truncated, info
+
+    @property
+    def step_time(self) -> float:
+        """Seconds of simulated time per environment step (whole physics substeps)."""
+        return self._substeps * self.sim.dt
+
+    def _navigator_torque(self) -> np.ndarray:
+        """Residual actions: the navigator's (left, right) wheel torques, N m, for this state."""
+        if not self.residual:
+            return np.zeros(2)
+        cmd = self.navigator.command(self.sim.state, self.step_time)
+        self.navigator.errors.speed_target = self.target_speed
+        return np.asarray(cmd.wheel_torque)[[0, 3]].astype(float)
 
     def _update_tracking(self) -> None:
         """Locate the vehicle on the path (the navigator's projection and errors)."""
@@ -287,6 +318,7 @@ class CourseFollowingEnv(gym.Env):
                 self.target_speed / 25.0,
                 *(st.wheel_speed / 60.0),
                 soc,
+                *(self._base_torque / self.sim.cfg.drive.max_wheel_torque if self.residual else ()),
             ],
             dtype=np.float64,
         )
