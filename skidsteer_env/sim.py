@@ -14,6 +14,8 @@ import math
 import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
+from itertools import chain
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -31,6 +33,9 @@ from skidsteer_env.vehicle.drive import DriveCommand, WheelDrive
 from skidsteer_env.vehicle.multibody import VehicleBody, build_vehicle
 from skidsteer_env.vehicle.suspension import Suspension, SuspensionForces
 from skidsteer_env.vehicle.tire import TireModel, TireOutput
+
+_JOINT_FIELDS = itemgetter(0, 1, 3)  # getJointStates: position, velocity, applied torque
+_LINK_FIELDS = itemgetter(0, 6, 7)  # getLinkStates: world position, linear, angular velocity
 
 IDLE = DriveCommand()
 
@@ -340,12 +345,16 @@ class Simulator:
             computeForwardKinematics=1,
             physicsClientId=cid,
         )
-        pos_vel = np.array([(j[0], j[1], j[3]) for j in joints])
+        # flattened straight from PyBullet's tuples (about half the cost of per-row tuples)
+        n = len(joints)
+        flat = chain.from_iterable(map(_JOINT_FIELDS, joints))
+        pos_vel = np.fromiter(flat, float, 3 * n).reshape(n, 3)
         self._q, self._qd = pos_vel[:6, 0], pos_vel[:, 1]
         # Friction brakes are PyBullet's velocity motors; their reported torque means something
         # only while they have a capacity.
         self._brake_torque = pos_vel[6:, 2]
-        wheel = np.array([(*ln[0], *ln[6], *ln[7]) for ln in links])
+        flat = chain.from_iterable(chain.from_iterable(map(_LINK_FIELDS, links)))
+        wheel = np.fromiter(flat, float, 9 * len(links)).reshape(len(links), 9)
         self._centre, self._wvel, self._womega = wheel[:, 0:3], wheel[:, 3:6], wheel[:, 6:9]
         self._rot = np.array(pb.getMatrixFromQuaternion(self._quat)).reshape(3, 3)
         self._state = None

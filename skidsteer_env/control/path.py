@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 SEARCH_BACK_M = 10.0
 SEARCH_AHEAD_M = 40.0
@@ -55,6 +56,12 @@ class Path:
         else:
             self.speeds = None
 
+    def points_at(self, s: np.ndarray) -> np.ndarray:
+        """Positions (N, 2) at arc lengths ``s`` (N,) (clamped to the path)."""
+        s = np.clip(s, 0.0, self.length)
+        i = np.minimum(np.searchsorted(self.s, s, side="right") - 1, len(self.seg_len) - 1)
+        return self.points[i] + self.seg_dir[i] * (s - self.s[i])[:, None]
+
     def point_at(self, s: float) -> np.ndarray:
         """Position (2,) at arc length ``s`` (clamped to the path)."""
         s = min(max(s, 0.0), self.length)
@@ -79,17 +86,8 @@ class Path:
         else:
             lo = max(int(np.searchsorted(self.s, s_hint - SEARCH_BACK_M)) - 1, 0)
             hi = min(int(np.searchsorted(self.s, s_hint + SEARCH_AHEAD_M)) + 1, len(self.seg_len))
-        a = self.points[lo:hi]
-        d = self.seg_dir[lo:hi]
-        rel = np.array([x, y]) - a
-        t = np.clip(np.einsum("ij,ij->i", rel, d), 0.0, self.seg_len[lo:hi])
-        closest = a + d * t[:, None]
-        dist2 = np.sum((np.array([x, y]) - closest) ** 2, axis=1)
-        k = int(np.argmin(dist2))
-        i = lo + k
-        cross = d[k, 0] * rel[k, 1] - d[k, 1] * rel[k, 0]
-        lateral = math.copysign(math.sqrt(dist2[k]), cross)
-        return Projection(float(self.s[i] + t[k]), lateral, float(self.seg_heading[i]), i)
+        i, t, lateral = _closest_segment(self.points, self.seg_dir, self.seg_len, lo, hi, x, y)
+        return Projection(float(self.s[i] + t), lateral, float(self.seg_heading[i]), i)
 
     def curvature(self) -> np.ndarray:
         """Curvature (1/m) at each interior waypoint from the heading change over the arc."""
@@ -101,3 +99,27 @@ class Path:
 def wrap_angle(a: float) -> float:
     """Angle wrapped to (-pi, pi]."""
     return math.atan2(math.sin(a), math.cos(a))
+
+
+@njit(cache=True)
+def _closest_segment(
+    points: np.ndarray,
+    seg_dir: np.ndarray,
+    seg_len: np.ndarray,
+    lo: int,
+    hi: int,
+    x: float,
+    y: float,
+) -> tuple[int, float, float]:
+    """Segment i in [lo, hi) closest to (x, y), the distance t along it (m) of the closest point
+    and the signed lateral distance (m, + left); the first segment wins ties."""
+    best, best_i, best_t, best_cross = np.inf, lo, 0.0, 0.0
+    for i in range(lo, hi):
+        rx, ry = x - points[i, 0], y - points[i, 1]
+        dx, dy = seg_dir[i, 0], seg_dir[i, 1]
+        t = min(max(rx * dx + ry * dy, 0.0), seg_len[i])
+        ex, ey = rx - dx * t, ry - dy * t
+        dist2 = ex * ex + ey * ey
+        if dist2 < best:
+            best, best_i, best_t, best_cross = dist2, i, t, dx * ry - dy * rx
+    return best_i, best_t, math.copysign(math.sqrt(best), best_cross)

@@ -148,6 +148,7 @@ class CourseFollowingEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-10.0, 10.0, shape=(n_obs,), dtype=np.float32)
         self._fixed_course: Course | None = None
+        self._lookahead = np.array(LOOKAHEAD_M)
         if cfg.course != "random":
             course = load_course(cfg.course)
             if cfg.max_distance is not None:
@@ -298,10 +299,8 @@ class CourseFollowingEnv(gym.Env):
         st, e = self.sim.state, self.navigator.errors
         yaw = float(st.rpy[2])
         c, s = math.cos(yaw), math.sin(yaw)
-        ahead = []
-        for d in LOOKAHEAD_M:
-            px, py = self.path.point_at(e.s + d) - st.position[:2]
-            ahead += [(c * px + s * py) / 30.0, (-s * px + c * py) / 30.0]
+        rel = self.path.points_at(e.s + self._lookahead) - st.position[:2]
+        ahead = (rel @ np.array([[c, -s], [s, c]]) / 30.0).ravel()  # body frame, x y per point
         soc = self.sim.power.battery.soc if self.sim.power is not None else 1.0
         obs = np.array(
             [
@@ -322,7 +321,8 @@ class CourseFollowingEnv(gym.Env):
             ],
             dtype=np.float64,
         )
-        return np.clip(np.nan_to_num(obs), -10.0, 10.0).astype(np.float32)
+        obs[np.isnan(obs)] = 0.0
+        return np.clip(obs, -10.0, 10.0, out=obs).astype(np.float32)
 
     def _info(self, terms: dict[str, float], outcome: str | None = None) -> dict[str, Any]:
         e, st = self.navigator.errors, self.sim.state

@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from numba import njit
 
 from skidsteer_env.config.vehicle import TireConfig
 from skidsteer_env.terrain.composite import Terrain
@@ -109,12 +110,10 @@ class GroundModel:
         were re-evaluated."""
         if self.uniform and self._at is not None:
             return False
-        at = np.column_stack((x, y))
-        if self._at is not None and self._pure:
-            moved = float(np.max(np.abs(at - self._at)))
-            if moved < max(REFRESH_DISTANCE_M, self._clearance):
-                return False
-        self._at = at
+        reach = max(REFRESH_DISTANCE_M, self._clearance)
+        if self._at is not None and self._pure and _max_move(x, y, self._at) < reach:
+            return False
+        self._at = np.column_stack((x, y))
         soil_map = self.terrain.soil_map
         w = soil_map.soil_weights(x, y)  # (n, soils)
         self._pure = bool(np.all(np.max(w, axis=1) > 1.0 - 1e-9))
@@ -130,3 +129,12 @@ class GroundModel:
             dominant = np.argmax(soft_w, axis=1)
             self.soil_index[:] = np.maximum(self.table_of[dominant], 0)
         return True
+
+
+@njit(cache=True)
+def _max_move(x: np.ndarray, y: np.ndarray, at: np.ndarray) -> float:
+    """Largest coordinate change of any point (x[i], y[i]) from ``at[i]`` (m)."""
+    moved = 0.0
+    for i in range(x.shape[0]):
+        moved = max(moved, abs(x[i] - at[i, 0]), abs(y[i] - at[i, 1]))
+    return moved
