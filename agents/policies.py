@@ -105,8 +105,11 @@ class SB3Policy:
         return self.model.predict(obs, state, episode_start, deterministic)
 
 
-def load_policy(name_or_path: str | os.PathLike, env: Any) -> NavigatorPolicy | SB3Policy:
-    """``"navigator"`` (bound to ``env``) or the path of a saved SB3 model."""
+def load_policy(name_or_path: str | os.PathLike, env: Any = None) -> NavigatorPolicy | SB3Policy:
+    """``"navigator"`` (bound to ``env``) or the path of a saved SB3 model (``env`` unused: make
+    the environment with the model's ``env_kwargs``)."""
     if str(name_or_path) == "navigator":
+        if env is None:
+            raise ValueError("the navigator policy needs the environment it drives")
         return NavigatorPolicy(env)
     return SB3Policy(name_or_path)

@@ -126,18 +126,24 @@ def test_bad_options_are_refused():
         gym.make(ENV_ID, course="flat", action_type="joystick")
 
 
-def test_training_smoke_run_saves_a_model_that_loads_and_predicts(tmp_path):
+@pytest.mark.parametrize("config", ["ppo.yaml", "ppo_residual.yaml"])
+def test_training_smoke_run_saves_a_model_that_loads_and_predicts(tmp_path, config):
     import train
 
     code = train.main([
-        "--algo", "ppo", "--total-timesteps", "256", "--n-envs", "1", "--out", str(tmp_path),
-        "--set", "n_steps=128", "--set", "batch_size=64", "--set", "eval_freq=128",
-        "--set", "eval_max_distance=30", "--set", "env.random_length=60", "--no-progress",
+        "--algo", "ppo", "--config", str(train.AGENTS / config), "--total-timesteps", "256",
+        "--n-envs", "1", "--out", str(tmp_path), "--set", "n_steps=128", "--set", "batch_size=64",
+        "--set", "eval_freq=128", "--set", "eval_max_distance=30", "--set", "env.random_length=60",
+        "--no-progress",
     ])  # fmt: skip
     assert code == 0
-    env = gym.make(ENV_ID, **SHORT)
-    policy = load_policy(tmp_path / "final_model.zip", env)
+    policy = load_policy(tmp_path / "final_model.zip", None)
+    # the options that give actions and observations their meaning travel with the model
+    residual = config == "ppo_residual.yaml"
+    assert (policy.env_kwargs.get("action_type") == "residual") == residual
+    env = gym.make(ENV_ID, **SHORT, **policy.env_kwargs)
     obs, _ = env.reset(seed=0)
+    assert obs.shape == (29 if residual else 27,)
     action, _ = policy.predict(obs, deterministic=True)
     assert env.action_space.contains(np.asarray(action, dtype=np.float32))
     env.close()
