@@ -212,3 +212,39 @@ def test_progress_reward_is_capped_at_the_speed_target():
     env.close()
     assert max(speeds) > 6.0  # well beyond the target
     assert max(progress) == pytest.approx(1.0) and min(progress[-10:]) == pytest.approx(1.0)
+
+
+def test_speed_profile_option_sets_the_target_the_navigator_drives_at():
+    profile = ((0.0, 3.0), (40.0, 3.0), (60.0, 6.0))
+    env = gym.make(ENV_ID, course="flat", max_distance=120.0, speed_profile=profile)
+    policy = NavigatorPolicy(env)
+    obs, info = env.reset(seed=0)
+    seen = []
+    done = False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        seen.append((info["progress_m"], info["target_speed_m_s"], info["speed_m_s"], obs[19]))
+        done = terminated or truncated
+    env.close()
+    s, target, speed, observed = np.array(seen).T
+    np.testing.assert_allclose(target, np.interp(s, [0, 40, 60], [3, 3, 6]), atol=1e-9)
+    np.testing.assert_allclose(observed * 25.0, target, rtol=1e-5)
+    cruise = (s > 25) & (s < 40)
+    assert abs(np.mean(speed[cruise]) - 3.0) < 0.3
+    assert abs(np.mean(speed[s > 90]) - 6.0) < 0.3
+
+
+def test_courses_keep_their_own_speed_profiles_unless_a_speed_is_given():
+    env = gym.make(ENV_ID, course="munson")
+    env.reset(seed=0)
+    u = env.unwrapped
+    assert u.path.speeds is not None and u.path.speeds.min() < u.path.speeds.max()
+    env = gym.make(ENV_ID, course="munson", target_speed=4.0)
+    env.reset(seed=0)
+    assert env.unwrapped.path.speeds is None and env.unwrapped.speed_target == 4.0
+    for bad in (((0.0, 3.0), (0.0, 4.0)), ((0.0, 0.0),), "fast"):
+        with pytest.raises(ValueError, match="speed_profile"):
+            gym.make(ENV_ID, course="flat", speed_profile=bad)
+    with pytest.raises(ValueError, match="target_speed"):
+        gym.make(ENV_ID, course="flat", target_speed=40.0)

@@ -16,7 +16,7 @@ Observation (float32 Box, each entry scaled to about [-1, 1], clipped to [-10, 1
 | 7 | lateral error (+ left of the path) | / 5 m |
 | 8 | heading error | / pi |
 | 9-18 | look-ahead path points at 5, 10, 15, 20, 25 m, body frame (x, y) | / 30 m |
-| 19 | speed target | / 25 m/s |
+| 19 | speed target where the vehicle is (course or option profile, or target_speed) | / 25 m/s |
 | 20-25 | wheel speeds LF..RR | / 60 rad/s |
 | 26 | battery state of charge | 0..1 |
 | 27, 28 | ``action_type="residual"`` only: the navigator's left, right torque this step | / max |
@@ -98,7 +98,8 @@ class CourseFollowingConfig:
     """Everything an episode is made of; the environment's keyword arguments."""
 
     course: str = "random"  # course id, course file, or "random" (procedural, per episode)
-    target_speed: float | None = None  # m/s; None: the course's default speed
+    target_speed: float | None = None  # m/s, everywhere; None: the course's speed profile
+    speed_profile: tuple[tuple[float, float], ...] | None = None  # ((s m, v m/s), ...), linear
     terrain: str | None = None  # cover the course with one soil
     vehicle: str | VehicleConfig = "prototype"
     overrides: dict[str, Any] = field(default_factory=dict)
@@ -136,6 +137,10 @@ class CourseFollowingEnv(gym.Env):
             raise ValueError(f"residual_scale must be in (0, 2], got {cfg.residual_scale}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}")
+        if cfg.speed_profile is not None:
+            _check_profile(cfg.speed_profile)
+        if cfg.target_speed is not None and not 0.0 < cfg.target_speed <= 25.0:
+            raise ValueError(f"target_speed must be in (0, 25] m/s, got {cfg.target_speed}")
         if not 0.5 <= cfg.control_rate <= 100.0:
             raise ValueError(f"control_rate must be in [0.5, 100] Hz, got {cfg.control_rate}")
         self.render_mode = render_mode
@@ -168,11 +173,12 @@ class CourseFollowingEnv(gym.Env):
             cfg.random_length,
         )
         self._build(course, rng)
-        speed = cfg.target_speed or course.default_speed
+        scale = 1.0
         if cfg.randomise.speed:
-            speed *= 1.0 + rng.uniform(-1.0, 1.0) * cfg.randomise.speed
-        self.target_speed = float(min(max(speed, 0.5), 25.0))
-        self.path = Path(course.path.points)
+            scale += rng.uniform(-1.0, 1.0) * cfg.randomise.speed
+        self.target_speed = float(min(max((cfg.target_speed or course.default_speed) * scale,
+                                          0.5), 25.0))  # fmt: skip
+        self.path = self._speed_path(course.path, scale)
         self.target_length = min(course.length_m, cfg.max_distance or math.inf)
         self.navigator = Navigator(self.path, self.sim.cfg, speed=self.target_speed)
         x, y, yaw = course.start_pose()
@@ -238,13 +244,14 @@ class CourseFollowingEnv(gym.Env):
         self._update_tracking()
         e, st = self.navigator.errors, sim.state
         # progress beyond the speed target earns nothing: the target is the task, not a floor
-        progress = min(e.s - self._s_prev, self.target_speed * dt)
+        target = self.speed_target
+        progress = min(e.s - self._s_prev, target * dt)
         self._s_prev = e.s
         roll, pitch = float(st.rpy[0]), float(st.rpy[1])
         excess = max(abs(roll) - math.radians(15.0), 0) + max(abs(pitch) - math.radians(15.0), 0)
         w = cfg.reward
         terms = {
-            "progress": w.progress * progress / (self.target_speed * dt),
+            "progress": w.progress * progress / (target * dt),
             "cross_track": -w.cross_track * abs(e.cross_track),
             "heading": -w.heading * abs(e.heading),
             "energy": -w.energy * energy_j / 1e5,
@@ -281,7 +288,7 @@ class CourseFollowingEnv(gym.Env):
         if not self.residual:
             return np.zeros(2)
         cmd = self.navigator.command(self.sim.state, self.step_time)
-        self.navigator.errors.speed_target = self.target_speed
+        self.navigator.errors.speed_target = self.speed_target
         return np.asarray(cmd.wheel_torque)[[0, 3]].astype(float)
 
     def _update_tracking(self) -> None:
@@ -292,7 +299,26 @@ class CourseFollowingEnv(gym.Env):
         nav.errors.s = proj.s
         nav.errors.cross_track = proj.lateral
         nav.errors.heading = wrap_angle(float(st.rpy[2]) - proj.heading)
-        nav.errors.speed_target = self.target_speed
+        nav.errors.speed_target = self.speed_target
+
+    def _speed_path(self, path: Path, scale: float) -> Path:
+        """The course path with this episode's speed profile (m/s per waypoint, or none when
+        ``target_speed`` holds everywhere), scaled by ``scale``."""
+        cfg = self.config
+        if cfg.target_speed is not None:
+            return Path(path.points)
+        speeds = path.speeds
+        if cfg.speed_profile is not None:
+            s_v = np.asarray(cfg.speed_profile, dtype=float)
+            speeds = np.interp(path.s, s_v[:, 0], s_v[:, 1])
+        if speeds is None:
+            return Path(path.points)
+        return Path(path.points, np.clip(speeds * scale, 0.5, 25.0))
+
+    @property
+    def speed_target(self) -> float:
+        """The speed target (m/s) where the vehicle is on the path."""
+        return self.path.speed_at(self.navigator.errors.s, self.target_speed)
 
     # ------------------------------------------------------------------ observation
     def _observation(self) -> np.ndarray:
@@ -314,7 +340,7 @@ class CourseFollowingEnv(gym.Env):
                 e.cross_track / 5.0,
                 e.heading / math.pi,
                 *ahead,
-                self.target_speed / 25.0,
+                self.speed_target / 25.0,
                 *(st.wheel_speed / 60.0),
                 soc,
                 *(self._base_torque / self.sim.cfg.drive.max_wheel_torque if self.residual else ()),
@@ -334,7 +360,7 @@ class CourseFollowingEnv(gym.Env):
             "cross_track_m": e.cross_track,
             "heading_error_rad": e.heading,
             "speed_m_s": st.speed,
-            "target_speed_m_s": self.target_speed,
+            "target_speed_m_s": self.speed_target,
             "roll_deg": math.degrees(st.rpy[0]),
             "pitch_deg": math.degrees(st.rpy[1]),
             "bus_energy_kwh": self._bus_energy / 3.6e6,
@@ -371,3 +397,17 @@ class CourseFollowingEnv(gym.Env):
         if self.sim is not None:
             self.sim.close()
             self.sim = None
+
+
+def _check_profile(profile) -> None:
+    """A speed profile is ((s m, v m/s), ...) with s increasing and v in (0, 25] m/s."""
+    try:
+        s_v = np.asarray(profile, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"speed_profile must be ((s, v), ...) pairs: {exc}") from None
+    if s_v.ndim != 2 or s_v.shape[1] != 2 or len(s_v) < 1 or not np.all(np.isfinite(s_v)):
+        raise ValueError("speed_profile must be finite ((s m, v m/s), ...) pairs")
+    if np.any(np.diff(s_v[:, 0]) <= 0):
+        raise ValueError("speed_profile: arc lengths s must increase")
+    if np.any(s_v[:, 1] <= 0) or np.any(s_v[:, 1] > 25.0):
+        raise ValueError("speed_profile: speeds must be in (0, 25] m/s")
