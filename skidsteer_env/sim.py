@@ -118,13 +118,7 @@ class Simulator:
         self.body: VehicleBody = build_vehicle(self.client, cfg, extra_spin_inertia=extra)
         self.ledger = EnergyLedger()
         self.tires = TireModel(cfg.tire)
-        ground = self.ground_model
-        if ground.tables is not None:
-            self.tires.set_soil_tables(ground.tables)
-        # the tire kernel reads the ground model's per-wheel arrays, refreshed in place
-        self.tires.soft = ground.soft
-        self.tires.soil_index = ground.soil_index
-        self.tires.rolling_resistance = ground.rolling
+        self._attach_ground()
         self.suspension = Suspension(cfg, self.body.arm_dirs)
         self.drive = WheelDrive(cfg.drive)
         self.log_every = max(1, round(1.0 / (self.sim_cfg.log_rate * self.dt)))
@@ -177,7 +171,20 @@ class Simulator:
         self.terrain = as_terrain(terrain)
         self.surface = self.terrain.surface
         self.ground = self.terrain.build_pybullet(self.client)
-        ground = self.ground_model = GroundModel(self.terrain, self.cfg.tire)
+        self.ground_model = GroundModel(self.terrain, self.cfg.tire)
+        self._attach_ground()
+
+    def set_soil_strength(self, strength: float) -> None:
+        """Scale the cohesion and Bekker moduli of every soft soil under the vehicle by
+        ``strength`` (1: the library soils); takes effect from the next substep."""
+        if strength != self.ground_model.soil_strength:
+            self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
+            self._attach_ground()
+
+    def _attach_ground(self) -> None:
+        """Point the tire kernel at the ground model's tables and per-wheel arrays (which the
+        ground model refreshes in place)."""
+        ground = self.ground_model
         if ground.tables is not None:
             self.tires.set_soil_tables(ground.tables)
         self.tires.soft = ground.soft

@@ -248,3 +248,34 @@ def test_courses_keep_their_own_speed_profiles_unless_a_speed_is_given():
             gym.make(ENV_ID, course="flat", speed_profile=bad)
     with pytest.raises(ValueError, match="target_speed"):
         gym.make(ENV_ID, course="flat", target_speed=40.0)
+
+
+def test_soil_and_friction_randomisation_draw_fresh_values_each_reset():
+    env = gym.make(ENV_ID, course="flat", terrain="dry-sand", max_distance=40.0,
+                   randomise={"soil": 0.5, "friction": 0.2})  # fmt: skip
+    strengths, frictions = set(), []
+    for seed in range(12):
+        env.reset(seed=seed)
+        ground = env.unwrapped.sim.ground_model
+        strengths.add(ground.soil_strength)
+        frictions.append(ground.friction_k / ground.friction_k0)
+    env.close()
+    assert strengths <= {0.5, 0.75, 1.0, 1.25, 1.5} and len(strengths) >= 3
+    # drawn afresh from the library value, never compounded over resets
+    assert np.all((np.array(frictions) >= 0.8 - 1e-12) & (np.array(frictions) <= 1.2 + 1e-12))
+    with pytest.raises(ValueError, match="randomise.mass"):
+        gym.make(ENV_ID, course="flat", randomise={"mass": 1.5})
+
+
+def test_weaker_soil_sinks_the_vehicle_deeper():
+    from skidsteer_env.sim import Simulator
+
+    sinkage = {}
+    for strength in (0.5, 1.5):
+        sim = Simulator("prototype", terrain="dry-sand")
+        sim.set_soil_strength(strength)
+        sim.reset()
+        sim.run(2.0)
+        sinkage[strength] = float(np.mean(sim.tire_out.sinkage))
+        sim.close()
+    assert sinkage[0.5] > 1.2 * sinkage[1.5] > 0.0

@@ -90,6 +90,7 @@ class Randomisation:
     mass: float = 0.0  # chassis mass (rebuilds the vehicle when non-zero)
     cg_height: float = 0.0  # m, CG height offset (rebuilds the vehicle when non-zero)
     friction: float = 0.0  # hard-ground friction scale
+    soil: float = 0.0  # soft-soil strength (cohesion, Bekker moduli), in 5 levels (cached tables)
     speed: float = 0.0  # speed target
 
 
@@ -131,6 +132,9 @@ class CourseFollowingEnv(gym.Env):
             allowed = ", ".join(CourseFollowingConfig.__dataclass_fields__)
             raise TypeError(f"unknown options {sorted(unknown)}; allowed: {allowed}")
         self.config = cfg = CourseFollowingConfig(**kwargs)
+        for name, width in vars(cfg.randomise).items():
+            if not 0.0 <= width <= 0.9:
+                raise ValueError(f"randomise.{name} must be in [0, 0.9], got {width}")
         if cfg.action_type not in ACTION_TYPES:
             raise ValueError(f"action_type must be one of {ACTION_TYPES}, got {cfg.action_type!r}")
         if not 0.0 < cfg.residual_scale <= 2.0:
@@ -218,11 +222,11 @@ class CourseFollowingEnv(gym.Env):
         elif course is not self.course:
             self.sim.set_terrain(terrain)
         self.course = course
+        if rand.soil:
+            level = rng.integers(-2, 3) / 2.0  # 5 levels: each soil table is built once
+            self.sim.set_soil_strength(1.0 + level * rand.soil)
         if rand.friction:
-            ground = self.sim.ground_model
-            scale = 1.0 + rng.uniform(-1.0, 1.0) * rand.friction
-            ground.friction_k = ground.friction_k * scale
-            ground._at = None  # refresh the per-wheel values at the next substep
+            self.sim.ground_model.scale_friction(1.0 + rng.uniform(-1.0, 1.0) * rand.friction)
 
     def step(self, action: np.ndarray):
         if self.sim is None:

@@ -52,12 +52,21 @@ def as_terrain(terrain: Terrain | Surface | str | None) -> Terrain:
 
 
 @functools.lru_cache(maxsize=64)
-def _soil_table(name: str, wheel: tuple[float, float, float, float]) -> SoilTable:
+def _soil_table(
+    name: str, wheel: tuple[float, float, float, float], strength: float = 1.0
+) -> SoilTable:
     """The tabulated forces of a library soil for a wheel (radius, width, ground pressure,
-    tire stiffness), built once per process (~0.1 s each)."""
+    tire stiffness), built once per process (~0.1 s each); ``strength`` scales the soil's
+    cohesion and Bekker moduli (c, k_c, k_phi: wetter or looser, stronger or more compact
+    ground of the same kind), its friction angle and shear modulus kept."""
     radius, width, pressure, stiffness = wheel
+    soil = get_soil(name)
+    if strength != 1.0:
+        soil = soil.model_copy(
+            update={key: getattr(soil, key) * strength for key in ("c", "k_c", "k_phi")}
+        )
     return SoilTable.build(
-        get_soil(name),
+        soil,
         radius_m=radius,
         width_m=width,
         ground_pressure_pa=pressure,
@@ -70,12 +79,18 @@ def _soil_table(name: str, wheel: tuple[float, float, float, float]) -> SoilTabl
 class GroundModel:
     """Per-wheel soil inputs of the tire kernel, refreshed as the wheels move."""
 
-    def __init__(self, terrain: Terrain, tire: TireConfig, n: int = 6) -> None:
+    def __init__(
+        self, terrain: Terrain, tire: TireConfig, n: int = 6, soil_strength: float = 1.0
+    ) -> None:
+        if not 0.1 <= soil_strength <= 10.0:
+            raise ValueError(f"soil_strength must be in [0.1, 10], got {soil_strength}")
         self.terrain = terrain
+        self.soil_strength = float(soil_strength)
         soils = [get_soil(soil_name(s)) for s in terrain.soil_names]
         reference = get_soil(REFERENCE_SOIL).rolling_resistance
         self.deformable = np.array([s.deformable for s in soils])
-        self.friction_k = np.array([s.friction for s in soils])
+        self.friction_k0 = np.array([s.friction for s in soils])
+        self.friction_k = self.friction_k0.copy()
         self.rolling_k = tire.rolling_resistance * np.array(
             [(s.rolling_resistance or 0.0) / reference for s in soils]
         )
@@ -91,7 +106,9 @@ class GroundModel:
             )
             names = [soil_name(n) for n in terrain.soil_names]
             soft_names = [n for n, s in zip(names, soils, strict=True) if s.deformable]
-            self.tables = SoilTableSet([_soil_table(n, wheel) for n in soft_names])
+            self.tables = SoilTableSet(
+                [_soil_table(n, wheel, self.soil_strength) for n in soft_names]
+            )
         self.uniform = isinstance(terrain.soil_map, UniformSoilMap)
         self.soft = np.zeros(n)
         self.soil_index = np.zeros(n, dtype=np.int64)
@@ -100,6 +117,12 @@ class GroundModel:
         self._at: np.ndarray | None = None
         self._pure = True  # every wheel on a single soil at the last evaluation
         self._clearance = 0.0  # how far the wheels may move before the weights can change
+
+    def scale_friction(self, scale: float) -> None:
+        """Hard-ground friction of every soil ``scale`` times the library value (re-evaluated
+        at the next update)."""
+        self.friction_k = self.friction_k0 * float(scale)
+        self._at = None
 
     @property
     def has_soft_soil(self) -> bool:
