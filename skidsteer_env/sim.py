@@ -30,12 +30,12 @@ from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import GroundModel, as_terrain
 from skidsteer_env.terrain.surface import Surface
 from skidsteer_env.vehicle.drive import DriveCommand, WheelDrive
+from skidsteer_env.vehicle.kinematics import chain_geometry, wheel_kinematics
 from skidsteer_env.vehicle.multibody import VehicleBody, build_vehicle
 from skidsteer_env.vehicle.suspension import Suspension, SuspensionForces
 from skidsteer_env.vehicle.tire import TireModel, TireOutput
 
 _JOINT_FIELDS = itemgetter(0, 1, 3)  # getJointStates: position, velocity, applied torque
-_LINK_FIELDS = itemgetter(0, 6, 7)  # getLinkStates: world position, linear, angular velocity
 
 IDLE = DriveCommand()
 
@@ -124,6 +124,8 @@ class Simulator:
         self.log_every = max(1, round(1.0 / (self.sim_cfg.log_rate * self.dt)))
         self._joints = list(self.body.all_joints)
         self._wheels = list(self.body.wheel_joints)
+        lengths = [cfg.roadarms[name].length for name in WHEEL_NAMES]
+        self._chain = chain_geometry(self.body.pivots, self.body.cg, self.body.arm_dirs, lengths)
         self._brake = np.full(6, -1.0)
         self.command = IDLE
         self.recorder = Recorder()
@@ -343,15 +345,6 @@ class Simulator:
         self._prev_lin = self._lin
         self._lin, self._ang = pb.getBaseVelocity(body, physicsClientId=cid)
         joints = pb.getJointStates(body, self._joints, physicsClientId=cid)
-        # computeForwardKinematics=1: without it PyBullet returns the previous step's link
-        # positions and velocities expressed in the link's stale, spun frame.
-        links = pb.getLinkStates(
-            body,
-            self._wheels,
-            computeLinkVelocity=1,
-            computeForwardKinematics=1,
-            physicsClientId=cid,
-        )
         # flattened straight from PyBullet's tuples (about half the cost of per-row tuples)
         n = len(joints)
         flat = chain.from_iterable(map(_JOINT_FIELDS, joints))
@@ -360,10 +353,19 @@ class Simulator:
         # Friction brakes are PyBullet's velocity motors; their reported torque means something
         # only while they have a capacity.
         self._brake_torque = pos_vel[6:, 2]
-        flat = chain.from_iterable(chain.from_iterable(map(_LINK_FIELDS, links)))
-        wheel = np.fromiter(flat, float, 9 * len(links)).reshape(len(links), 9)
-        self._centre, self._wvel, self._womega = wheel[:, 0:3], wheel[:, 3:6], wheel[:, 6:9]
-        self._rot = np.array(pb.getMatrixFromQuaternion(self._quat)).reshape(3, 3)
+        # PyBullet keeps each link's world transform from before the last step until forward
+        # kinematics runs; applyExternalForce maps world points and forces through it, so a
+        # stale transform (a wheel spun by w dt since) puts every tire force in the wrong place.
+        # One link's query with computeForwardKinematics=1 refreshes the whole body.
+        pb.getLinkState(body, self._wheels[0], computeForwardKinematics=1, physicsClientId=cid)
+        # wheel centres and velocities from the chain's kinematics: what getLinkStates with
+        # computeForwardKinematics=1 returns, for a fraction of its cost
+        self._rot, self._centre = np.empty((3, 3)), np.empty((6, 3))
+        self._wvel, self._womega = np.empty((6, 3)), np.empty((6, 3))
+        wheel_kinematics(
+            self._com, self._quat, self._lin, self._ang, self._q, self._qd, *self._chain,
+            self._rot, self._centre, self._wvel, self._womega,
+        )  # fmt: skip
         self._state = None
 
     @property

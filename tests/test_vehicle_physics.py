@@ -189,3 +189,34 @@ def test_default_time_step_is_converged():
         assert abs(ta - tb) < 0.02 * scale
         sa, sb = a["motors"][w]["mean_speed_rad_s"], b["motors"][w]["mean_speed_rad_s"]
         assert sa == pytest.approx(sb, rel=0.02)
+
+
+def test_wheel_kinematics_match_pybullet_link_states():
+    """The chain kinematics the hot path uses agree with PyBullet's own forward kinematics while
+    the vehicle rolls, pitches, yaws and works its suspension over rough ground."""
+    from skidsteer_env.courses import load_course
+    from skidsteer_env.scenarios.course_run import course_terrain
+
+    course = load_course("churchville-b").stretch(60.0)
+    sim = Simulator("prototype", terrain=course_terrain(course, None))
+    x, y, yaw = course.start_pose()
+    sim.reset(x=x, y=y, yaw=yaw)
+    sim.run(3.0, DriveCommand.sides(2500.0, 1500.0))
+    worst = 0.0
+    for _ in range(20):
+        sim.step(DriveCommand.sides(2500.0, 1500.0), 5)
+        sim._query()
+        links = pb.getLinkStates(
+            sim.body.body,
+            sim._wheels,
+            computeLinkVelocity=1,
+            computeForwardKinematics=1,
+            physicsClientId=sim.client,
+        )
+        for i, ln in enumerate(links):
+            worst = max(worst, float(np.max(np.abs(np.array(ln[0]) - sim._centre[i]))),
+                        float(np.max(np.abs(np.array(ln[6]) - sim._wvel[i]))),
+                        float(np.max(np.abs(np.array(ln[7]) - sim._womega[i]))))  # fmt: skip
+    assert np.ptp(sim.state.arm_rate) > 0.01 and abs(sim.state.omega_body[2]) > 0.01
+    sim.close()
+    assert worst < 1e-9
