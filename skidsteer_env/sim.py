@@ -38,6 +38,7 @@ from skidsteer_env.vehicle.tire import TireModel, TireOutput
 _JOINT_FIELDS = itemgetter(0, 1, 3)  # getJointStates: position, velocity, applied torque
 
 IDLE = DriveCommand()
+_NO_BRAKES = np.zeros(6).tobytes()
 
 
 @dataclass
@@ -127,6 +128,7 @@ class Simulator:
         lengths = [cfg.roadarms[name].length for name in WHEEL_NAMES]
         self._chain = chain_geometry(self.body.pivots, self.body.cg, self.body.arm_dirs, lengths)
         self._brake = np.full(6, -1.0)
+        self._brake_key = self._brake.tobytes()
         self.command = IDLE
         self.recorder = Recorder()
         self.recording = False
@@ -235,6 +237,7 @@ class Simulator:
         self._braking = False
         self._brakes_released = False
         self._brake[:] = -1.0
+        self._brake_key = self._brake.tobytes()
         self._set_brakes(np.zeros(6))
         self.command = IDLE
         self.time = 0.0
@@ -324,10 +327,14 @@ class Simulator:
         return self.ledger.summary(mech, self._elastic(), power)
 
     def _set_brakes(self, brake: np.ndarray) -> None:
-        released = not brake.any()
-        if (released and self._brakes_released) or np.array_equal(brake, self._brake):
+        key = brake.tobytes()  # called every substep: a cheap exact comparison
+        if key == self._brake_key:
+            return
+        released = key == _NO_BRAKES
+        if released and self._brakes_released:
             return
         self._brakes_released = released
+        self._brake_key = key
         self._brake = brake.copy()
         pb.setJointMotorControlArray(
             self.body.body,
@@ -458,14 +465,20 @@ class Simulator:
             pb.applyExternalForce(
                 body, link, forces[i], points[i], pb.WORLD_FRAME, physicsClientId=cid
             )
-        if ground.has_soft_soil:  # the soil's moment about the axle beyond that of its forces
+        self._joint_torque[:6] = susp.torque
+        self._joint_torque[6:] = torque
+        if ground.has_soft_soil:
+            # The soil's moment M_i about each axle beyond that of its forces: a couple on the
+            # wheel alone. Every axle is the chassis y axis, so it is applied as the wheel joint
+            # torque +M_i (-M_i on the arm), the arm joint torque +M_i (-M_i on the chassis) and
+            # sum(M_i) on the chassis: one PyBullet call instead of six external torques.
             moments = tire.moment
-            if moments.any():
-                torques = np.multiply.outer(moments, rot[:, 1]).tolist()
-                for i, link in enumerate(self._wheels):
-                    pb.applyExternalTorque(
-                        body, link, torques[i], pb.WORLD_FRAME, physicsClientId=cid
-                    )
+            self._joint_torque[:6] += moments
+            self._joint_torque[6:] += moments
+            total = float(moments.sum())
+            if total != 0.0:
+                couple = (total * rot[0, 1], total * rot[1, 1], total * rot[2, 1])
+                pb.applyExternalTorque(body, -1, couple, pb.WORLD_FRAME, physicsClientId=cid)
         if self._aero_k > 0.0:
             vx, vy, vz = self._lin
             k = -self._aero_k * math.sqrt(vx * vx + vy * vy + vz * vz)
@@ -478,8 +491,6 @@ class Simulator:
             )
             self.drag = (k * vx, k * vy, k * vz)
             pb.applyExternalForce(body, -1, self.drag, cop, pb.WORLD_FRAME, physicsClientId=cid)
-        self._joint_torque[:6] = susp.torque
-        self._joint_torque[6:] = torque
         pb.setJointMotorControlArray(
             body,
             self._joints,
