@@ -233,10 +233,13 @@ class HeightMapSurface(Surface):
 
     def height_and_normal(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Height (m, shape of ``x``) and upward unit normal (``x.shape + (3,)``)."""
-        shape, r, inside = self._evaluate(x, y)
-        h = np.empty(r.shape[0])
-        n = np.empty((r.shape[0], 3))
-        _normals_kernel(r, inside, h, n)
+        shape, x, y = broadcast_points(x, y)
+        h = np.empty(x.shape[0])
+        n = np.empty((x.shape[0], 3))
+        _height_normal_kernel(
+            self._flat, self._ncols, self._k, self._table, self.x0, self.y0,
+            self._inv_d[0], self._inv_d[1], self._upper[0], self._upper[1], x, y, h, n,
+        )  # fmt: skip
         return h.reshape(shape), n.reshape(shape + (3,))
 
     def gradient(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -458,3 +461,12 @@ def _normals_kernel(r, inside, h, n):
         norm = math.sqrt(gx * gx + gy * gy + 1.0)
         h[i] = r[i, 0]
         n[i, 0], n[i, 1], n[i, 2] = gx / norm, gy / norm, 1.0 / norm
+
+
+@njit(cache=True)
+def _height_normal_kernel(flat, ncols, k, table, x0, y0, inv_dx, inv_dy, ux, uy, x, y, h, n):
+    """:func:`_patch_kernel` then :func:`_normals_kernel` in one call (the simulator's query)."""
+    r = np.empty((x.shape[0], 4))
+    inside = np.empty((x.shape[0], 2), dtype=np.bool_)
+    _patch_kernel(flat, ncols, k, table, x0, y0, inv_dx, inv_dy, ux, uy, x, y, r, inside)
+    _normals_kernel(r, inside, h, n)
