@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import numpy as np
 import pybullet as pb
 
 from skidsteer_env.config import SimConfig, load_vehicle
@@ -30,9 +31,7 @@ def _bare_substeps(sim: Simulator, n: int) -> float:
         pb.getBasePositionAndOrientation(body, physicsClientId=cid)
         pb.getBaseVelocity(body, physicsClientId=cid)
         pb.getJointStates(body, joints, physicsClientId=cid)
-        pb.getLinkStates(
-            body, wheels, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=cid
-        )
+        pb.getLinkState(body, wheels[0], computeForwardKinematics=1, physicsClientId=cid)
         for i, link in enumerate(wheels):
             pb.applyExternalForce(
                 body, link, forces[i], points[i], pb.WORLD_FRAME, physicsClientId=cid
@@ -81,9 +80,13 @@ def measure(
 
 def measure_env(steps: int = 600, course: str = "perryman-a") -> dict[str, Any]:
     """Environment steps per second of SkidSteer/CourseFollowing-v0 at its default control
-    rate (one process, constant gentle action), and the speed-up of a SubprocVecEnv of two."""
+    rate (one process, constant gentle action), and the speed-up of a SubprocVecEnv of two.
+
+    Also the SubprocVecEnv round trip of a trivial environment (CartPole): what every vector
+    step costs on this machine beyond the environments' own work (pipes, pickling, waking the
+    processes), and the speed-up bound it sets, 2 T / (T + round trip) for a step of T s.
+    """
     import gymnasium as gym
-    import numpy as np
 
     from skidsteer_env.envs import ENV_ID
 
@@ -100,21 +103,32 @@ def measure_env(steps: int = 600, course: str = "perryman-a") -> dict[str, Any]:
             env.reset()
     single = steps / (time.perf_counter() - start)
     env.close()
+    paired = 2.0 / _vec_step_s(lambda: gym.make(f"skidsteer_env:{ENV_ID}", **kwargs), action, steps)
+    # the machine's floor: a vector step of a trivial environment is pure inter-process cost
+    round_trip = _vec_step_s(lambda: gym.make("CartPole-v1"), np.int64(0), 10 * steps)
+    step_s = 1.0 / single
+    return {
+        "env_steps_per_s": single,
+        "vec_steps_per_s_2": paired,
+        "vec_speedup_2": paired / single,
+        "vec_round_trip_us": 1e6 * round_trip,
+        "vec_speedup_bound_2": 2.0 * step_s / (step_s + round_trip),
+        "control_rate_hz": 20.0,
+    }
+
+
+def _vec_step_s(make_env, action, steps: int) -> float:
+    """Seconds per step of a SubprocVecEnv of two ``make_env()`` environments."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    vec = SubprocVecEnv([lambda: gym.make(f"skidsteer_env:{ENV_ID}", **kwargs)] * 2)
+    vec = SubprocVecEnv([make_env] * 2)
     vec.reset()
-    actions = np.tile(action, (2, 1))
+    actions = np.stack([action, action])
     for _ in range(10):
         vec.step(actions)
     start = time.perf_counter()
     for _ in range(steps):
         vec.step(actions)
-    paired = 2 * steps / (time.perf_counter() - start)
+    elapsed = time.perf_counter() - start
     vec.close()
-    return {
-        "env_steps_per_s": single,
-        "vec_steps_per_s_2": paired,
-        "vec_speedup_2": paired / single,
-        "control_rate_hz": 20.0,
-    }
+    return elapsed / steps
