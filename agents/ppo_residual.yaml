@@ -12,7 +12,7 @@ env:
   action_type: residual
   residual_scale: 0.2
   max_episode_time: 90.0
-  randomise: {mass: 0.1, friction: 0.15, speed: 0.3}
+  randomise: {mass: 0.1, friction: 0.15, soil: 0.3, speed: 0.3}
   # the energy term at its default weight is ~0.05% of progress per step; at 5 it is ~6%, so
   # the agent has a real trade between energy and tracking to learn
   reward: {energy: 5.0}
