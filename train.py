@@ -91,7 +91,13 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.yaml").write_text(yaml.safe_dump(cfg | {"command": sys.argv}, sort_keys=False))
 
+    import torch
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+
+    # A small MLP on the CPU gains nothing from intra-op threads, and they contend with the
+    # environment workers for the cores: with 2 threads the policy's forward pass took half of
+    # the learner process's time during rollouts.
+    torch.set_num_threads(1)
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     env_kwargs = dict(cfg["env"])
