@@ -175,7 +175,8 @@ class Simulator:
         self.terrain = as_terrain(terrain)
         self.surface = self.terrain.surface
         self.ground = self.terrain.build_pybullet(self.client)
-        self.ground_model = GroundModel(self.terrain, self.cfg.tire)
+        strength = self.ground_model.soil_strength  # a new ground keeps the soil strength
+        self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
         self._attach_ground()
 
     def set_soil_strength(self, strength: float) -> None:
