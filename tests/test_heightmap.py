@@ -217,3 +217,29 @@ def test_terrain_query():
     np.testing.assert_array_equal(h, h2)
     np.testing.assert_array_equal(n, n2)
     assert w.shape == (6, 1) and np.all(w == 1.0) and terrain.soil_names == ("clay",)
+
+
+def test_large_height_maps_collide_where_the_surface_is():
+    """PyBullet keeps no usable data for a heightfield of more than ~2 million samples (rays
+    miss it in a fresh world; after an earlier world they meet phantom ground): the collision
+    body must match the height map everywhere, also in a process that has built worlds before."""
+    n = 1500  # 2.25 million samples
+    xs = np.arange(n) * 0.5
+    z = 0.5 * np.sin(xs[None, :] / 20.0) + 0.3 * np.cos(xs[:, None] / 15.0)
+    surface = HeightMapSurface(
+        0.0, 0.0, 0.5, 0.5, z, interpolation="bilinear", max_visual_vertices=2000
+    )
+    rng = np.random.default_rng(3)
+    px, py = rng.uniform(5.0, 740.0, 300), rng.uniform(5.0, 740.0, 300)
+    for _ in range(2):  # a fresh world, then one built after another was destroyed
+        client = pb.connect(pb.DIRECT)
+        try:
+            body = surface.build_pybullet(client)
+            rays = pb.rayTestBatch([[x, y, 50.0] for x, y in zip(px, py, strict=True)],
+                                   [[x, y, -50.0] for x, y in zip(px, py, strict=True)],
+                                   physicsClientId=client)  # fmt: skip
+        finally:
+            pb.disconnect(client)
+        assert all(r[0] == body for r in rays)
+        hit = np.array([r[3][2] for r in rays])
+        np.testing.assert_allclose(hit, surface.height(px, py), atol=1e-3)

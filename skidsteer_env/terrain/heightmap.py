@@ -21,14 +21,16 @@ rectangle and takes its height. The surface continues horizontally in the clampe
 the gradient component across the edge is zero there (the normal may jump at the edge itself when
 the edge slope is not zero). Keep the vehicle inside the grid.
 
-PyBullet (chassis collision only; wheels use ``height_and_normal``): a ``GEOM_HEIGHTFIELD`` with
-the same nodes, placed so that world heights equal the grid heights (Bullet centres the field at
-the middle of its x/y extent and at the midpoint of min and max height). Bullet splits each cell
-into two triangles, so between nodes the collision surface differs from the interpolant by the
-grid's second differences (sub-millimetre for smooth terrain at 0.1-0.5 m spacing). TinyRenderer
-does not draw heightfields, so a separate triangle-mesh visual is added (decimated by striding to
-at most ``max_visual_vertices``, PyBullet's limit being ~87k for a grid), coloured by soil when
-a soil map is given (PyBullet has no per-vertex colours: one visual link per soil, each
+PyBullet (chassis collision only; wheels use ``height_and_normal``): ``GEOM_HEIGHTFIELD`` shapes
+with the same nodes, placed so that world heights equal the grid heights (Bullet centres a field at
+the middle of its x/y extent and at the midpoint of min and max height); grids of more than 2^20
+samples are split into bands of rows (sharing their edge rows) on the links of one static body,
+since PyBullet silently corrupts heightfields of more than about 2 million samples. Bullet splits
+each cell into two triangles, so between nodes the collision surface differs from the interpolant
+by the grid's second differences (sub-millimetre for smooth terrain at 0.1-0.5 m spacing).
+TinyRenderer does not draw heightfields, so a separate triangle-mesh visual is added (decimated by
+striding to at most ``max_visual_vertices``, PyBullet's limit being ~87k for a grid), coloured by
+soil when a soil map is given (PyBullet has no per-vertex colours: one visual link per soil, each
 triangle in the link of the dominant soil at its centroid).
 """
 
@@ -85,6 +87,11 @@ _DEFAULT_COLOR = (0.55, 0.55, 0.5, 1.0)
 # PyBullet caps a mesh built from arrays at 131072 vertices and 524288 indices
 # (B3_MAX_NUM_VERTICES / B3_MAX_NUM_INDICES); a grid mesh of V vertices has ~6 V indices.
 _PB_MAX_GRID_VERTICES = 87_000
+# PyBullet passes a heightfield's samples through its command stream: beyond about 2 million
+# samples (between 1.96 M and 2.25 M with pybullet 3.2.7) the shape silently keeps no data in a
+# fresh process, or whatever the freed memory holds after an earlier world, so the chassis meets
+# phantom ground (tests/test_heightmap.py). Larger grids are built as bands of at most this many.
+_PB_MAX_HEIGHTFIELD_SAMPLES = 1 << 20
 
 
 def soil_color(name: str) -> tuple[float, float, float, float]:
@@ -262,12 +269,6 @@ class HeightMapSurface(Surface):
         return shape, r, inside
 
     # ------------------------------------------------------------------ PyBullet
-    def pybullet_base_position(self) -> tuple[float, float, float]:
-        """World position of the heightfield body (Bullet centres its shape on the AABB)."""
-        x_min, x_max, y_min, y_max = self.extent
-        z_mid = 0.5 * (float(self.heights.min()) + float(self.heights.max()))
-        return (0.5 * (x_min + x_max), 0.5 * (y_min + y_max), z_mid)
-
     def build_pybullet(
         self,
         client: int,
@@ -280,35 +281,49 @@ class HeightMapSurface(Surface):
         With ``soil_map``, each visual triangle is coloured by the dominant soil at its centroid
         (colours from ``soil_colors``, then ``SOIL_COLORS``); otherwise uniformly ``color``.
         """
-        base = self.pybullet_base_position()
-        col = pb.createCollisionShape(
-            pb.GEOM_HEIGHTFIELD,
-            meshScale=[self.dx, self.dy, 1.0],
-            heightfieldData=self.heights.ravel().tolist(),
-            numHeightfieldRows=self.nx,
-            numHeightfieldColumns=self.ny,
-            physicsClientId=client,
-        )
+        bands = self._pybullet_bands()
+        shapes, centres = [], []
+        for j0, j1 in bands:
+            rows = self.heights[j0 : j1 + 1]
+            shapes.append(
+                pb.createCollisionShape(
+                    pb.GEOM_HEIGHTFIELD,
+                    meshScale=[self.dx, self.dy, 1.0],
+                    heightfieldData=rows.ravel().tolist(),
+                    numHeightfieldRows=self.nx,
+                    numHeightfieldColumns=j1 - j0 + 1,
+                    physicsClientId=client,
+                )
+            )
+            # Bullet centres each shape on its bounding box
+            x_min, x_max, _, _ = self.extent
+            y_mid = self.y0 + self.dy * 0.5 * (j0 + j1)
+            z_mid = 0.5 * (float(rows.min()) + float(rows.max()))
+            centres.append(np.array([0.5 * (x_min + x_max), y_mid, z_mid]))
+        base = centres[0]
         verts, tris = self._visual_mesh()
         normals = self.height_and_normal(verts[:, 0], verts[:, 1])[1]
-        local = verts - np.asarray(base)
+        local = verts - base
         groups = self._triangle_groups(verts, tris, soil_map, soil_colors, color)
         vis_ids = [
             self._mesh_visual(client, local, normals, tris[sel], rgba) for sel, rgba in groups
         ]
-        n_links = len(vis_ids) - 1
+        # links: the other heightfield bands (collision only), then the other visual meshes
+        n_bands, n_vis = len(shapes) - 1, len(vis_ids) - 1
+        n_links = n_bands + n_vis
+        positions = [(c - base).tolist() for c in centres[1:]] + [[0.0, 0.0, 0.0]] * n_vis
         zero = [0.0, 0.0, 0.0]
         ident = [0.0, 0.0, 0.0, 1.0]
         body = pb.createMultiBody(
             baseMass=0.0,
-            baseCollisionShapeIndex=col,
+            baseCollisionShapeIndex=shapes[0],
             baseVisualShapeIndex=vis_ids[0],
-            basePosition=list(base),
+            basePosition=base.tolist(),
             baseOrientation=ident,
             linkMasses=[0.0] * n_links,
-            linkCollisionShapeIndices=[-1] * n_links,
-            linkVisualShapeIndices=vis_ids[1:],
-            linkPositions=[zero] * n_links,
+            linkCollisionShapeIndices=shapes[1:] + [-1] * n_vis,
+            linkVisualShapeIndices=[-1] * n_bands + vis_ids[1:],
+            linkPositions=positions,
             linkOrientations=[ident] * n_links,
             linkInertialFramePositions=[zero] * n_links,
             linkInertialFrameOrientations=[ident] * n_links,
@@ -317,8 +332,26 @@ class HeightMapSurface(Surface):
             linkJointAxis=[[0.0, 0.0, 1.0]] * n_links,
             physicsClientId=client,
         )
-        pb.changeDynamics(body, -1, lateralFriction=self.lateral_friction, physicsClientId=client)
+        for link in range(-1, n_bands):
+            pb.changeDynamics(
+                body, link, lateralFriction=self.lateral_friction, physicsClientId=client
+            )
         return body
+
+    def _pybullet_bands(self) -> list[tuple[int, int]]:
+        """Row ranges [j0, j1] (inclusive; neighbours share a row) of the PyBullet heightfields,
+        each within PyBullet's sample limit."""
+        rows = _PB_MAX_HEIGHTFIELD_SAMPLES // self.nx
+        if rows < 2:
+            raise ValueError(
+                f"height map rows of {self.nx} samples exceed PyBullet's heightfield limit"
+            )
+        bands, j0 = [], 0
+        while j0 < self.ny - 1:
+            j1 = min(j0 + rows - 1, self.ny - 1)
+            bands.append((j0, j1))
+            j0 = j1
+        return bands or [(0, self.ny - 1)]
 
     def _visual_mesh(self) -> tuple[np.ndarray, np.ndarray]:
         """Decimated vertices (V, 3) in world frame and triangles (T, 3) of the visual mesh."""
