@@ -348,11 +348,12 @@ class Simulator:
 
     def _query(self) -> None:
         """One batched PyBullet read of everything a substep needs (the hot path)."""
+        # (positional client ids: PyBullet parses keywords at ~0.5 us a call)
         body, cid = self.body.body, self.client
-        self._com, self._quat = pb.getBasePositionAndOrientation(body, physicsClientId=cid)
+        self._com, self._quat = pb.getBasePositionAndOrientation(body, cid)
         self._prev_lin = self._lin
-        self._lin, self._ang = pb.getBaseVelocity(body, physicsClientId=cid)
-        joints = pb.getJointStates(body, self._joints, physicsClientId=cid)
+        self._lin, self._ang = pb.getBaseVelocity(body, cid)
+        joints = pb.getJointStates(body, self._joints, cid)
         # flattened straight from PyBullet's tuples (about half the cost of per-row tuples)
         n = len(joints)
         flat = chain.from_iterable(map(_JOINT_FIELDS, joints))
@@ -365,7 +366,7 @@ class Simulator:
         # kinematics runs; applyExternalForce maps world points and forces through it, so a
         # stale transform (a wheel spun by w dt since) puts every tire force in the wrong place.
         # One link's query with computeForwardKinematics=1 refreshes the whole body.
-        pb.getLinkState(body, self._wheels[0], computeForwardKinematics=1, physicsClientId=cid)
+        pb.getLinkState(body, self._wheels[0], 0, 1, cid)  # computeForwardKinematics=1
         # wheel centres and velocities from the chain's kinematics: what getLinkStates with
         # computeForwardKinematics=1 returns, for a fraction of its cost
         self._rot, self._centre = np.empty((3, 3)), np.empty((6, 3))
@@ -461,11 +462,11 @@ class Simulator:
         susp = self.suspension.forces(self._q, self._qd[:6])
         torque = self._actuation(self._qd[6:])
         body, cid = self.body.body, self.client
-        forces, points = tire.force.tolist(), tire.point.tolist()
-        for i, link in enumerate(self._wheels):
-            pb.applyExternalForce(
-                body, link, forces[i], points[i], pb.WORLD_FRAME, physicsClientId=cid
-            )
+        apply_force, world = pb.applyExternalForce, pb.WORLD_FRAME
+        for link, force, point in zip(
+            self._wheels, tire.force.tolist(), tire.point.tolist(), strict=True
+        ):
+            apply_force(body, link, force, point, world, cid)
         self._joint_torque[:6] = susp.torque
         self._joint_torque[6:] = torque
         if ground.has_soft_soil:
@@ -479,7 +480,7 @@ class Simulator:
             total = float(moments.sum())
             if total != 0.0:
                 couple = (total * rot[0, 1], total * rot[1, 1], total * rot[2, 1])
-                pb.applyExternalTorque(body, -1, couple, pb.WORLD_FRAME, physicsClientId=cid)
+                pb.applyExternalTorque(body, -1, couple, world, cid)
         if self._aero_k > 0.0:
             vx, vy, vz = self._lin
             k = -self._aero_k * math.sqrt(vx * vx + vy * vy + vz * vz)
@@ -491,7 +492,7 @@ class Simulator:
                 cz + rot[2, 0] * ox + rot[2, 1] * oy + rot[2, 2] * oz,
             )
             self.drag = (k * vx, k * vy, k * vz)
-            pb.applyExternalForce(body, -1, self.drag, cop, pb.WORLD_FRAME, physicsClientId=cid)
+            apply_force(body, -1, self.drag, cop, world, cid)
         pb.setJointMotorControlArray(
             body,
             self._joints,
@@ -499,7 +500,7 @@ class Simulator:
             forces=self._joint_torque.tolist(),
             physicsClientId=cid,
         )
-        pb.stepSimulation(physicsClientId=cid)
+        pb.stepSimulation(cid)
         open_step(
             torque, tire.force, tire.point, self._centre, tire.moment, susp.torque, self._qd,
             self.drag, self._lin, float(tire.ground_power.sum()),
