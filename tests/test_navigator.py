@@ -35,6 +35,17 @@ def test_path_projection_and_lateral_sign():
     assert path.length == pytest.approx(30 + 20 * math.pi / 2 + 50, rel=1e-3)
 
 
+def test_points_along_the_path_lie_on_it_at_their_arc_length():
+    path = _l_path()
+    s = np.array([-5.0, 0.0, 10.0, 30.0 + 10 * math.pi, path.length, path.length + 9.0])
+    pts = path.points_at(s)
+    np.testing.assert_allclose(pts[:3], [[0, 0], [0, 0], [10, 0]], atol=1e-9)
+    for point, arc in zip(pts, np.clip(s, 0, path.length), strict=True):
+        proj = path.project(*point)
+        assert proj.s == pytest.approx(arc, abs=1e-6) and abs(proj.lateral) < 1e-9
+    np.testing.assert_allclose(pts[-1], path.points[-1], atol=1e-9)  # clamped at the end
+
+
 @pytest.mark.parametrize(("speed", "rms_bound"), [(5.0, 0.15), (10.0, 0.35)])
 def test_navigator_tracks_a_curve_smoothly(speed, rms_bound):
     path = _l_path()

@@ -58,9 +58,10 @@ class Path:
 
     def points_at(self, s: np.ndarray) -> np.ndarray:
         """Positions (N, 2) at arc lengths ``s`` (N,) (clamped to the path)."""
-        s = np.clip(s, 0.0, self.length)
-        i = np.minimum(np.searchsorted(self.s, s, side="right") - 1, len(self.seg_len) - 1)
-        return self.points[i] + self.seg_dir[i] * (s - self.s[i])[:, None]
+        s = np.asarray(s, dtype=float)
+        out = np.empty((s.shape[0], 2))
+        _points_at(self.points, self.seg_dir, self.s, s, out)
+        return out
 
     def point_at(self, s: float) -> np.ndarray:
         """Position (2,) at arc length ``s`` (clamped to the path)."""
@@ -123,3 +124,17 @@ def _closest_segment(
         if dist2 < best:
             best, best_i, best_t, best_cross = dist2, i, t, dx * ry - dy * rx
     return best_i, best_t, math.copysign(math.sqrt(best), best_cross)
+
+
+@njit(cache=True)
+def _points_at(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray, s: np.ndarray,
+               out: np.ndarray) -> None:  # fmt: skip
+    """``out[k]``: the point at arc length ``s[k]``, clamped to [0, length] (see point_at)."""
+    n_seg = seg_dir.shape[0]
+    length = s_axis[-1]
+    for k in range(s.shape[0]):
+        sk = min(max(s[k], 0.0), length)
+        i = min(np.searchsorted(s_axis, sk, side="right") - 1, n_seg - 1)
+        t = sk - s_axis[i]
+        out[k, 0] = points[i, 0] + seg_dir[i, 0] * t
+        out[k, 1] = points[i, 1] + seg_dir[i, 1] * t

@@ -332,25 +332,16 @@ class CourseFollowingEnv(gym.Env):
         rel = self.path.points_at(e.s + self._lookahead) - st.position[:2]
         ahead = (rel @ np.array([[c, -s], [s, c]]) / 30.0).ravel()  # body frame, x y per point
         soc = self.sim.power.battery.soc if self.sim.power is not None else 1.0
-        obs = np.array(
-            [
-                st.velocity_body[0] / 25.0,
-                st.velocity_body[1] / 5.0,
-                st.omega_body[2],
-                st.rpy[0] / 0.5,
-                st.rpy[1] / 0.5,
-                st.omega_body[0],
-                st.omega_body[1],
-                e.cross_track / 5.0,
-                e.heading / math.pi,
-                *ahead,
-                self.speed_target / 25.0,
-                *(st.wheel_speed / 60.0),
-                soc,
-                *(self._base_torque / self.sim.cfg.drive.max_wheel_torque if self.residual else ()),
-            ],
-            dtype=np.float64,
-        )
+        obs = np.empty(self.observation_space.shape[0])  # filled in the documented order
+        vb, om, rpy = st.velocity_body, st.omega_body, st.rpy
+        obs[:9] = (vb[0] / 25.0, vb[1] / 5.0, om[2], rpy[0] / 0.5, rpy[1] / 0.5, om[0], om[1],
+                   e.cross_track / 5.0, e.heading / math.pi)  # fmt: skip
+        obs[9:19] = ahead
+        obs[19] = self.speed_target / 25.0
+        obs[20:26] = st.wheel_speed / 60.0
+        obs[26] = soc
+        if self.residual:
+            obs[27:29] = self._base_torque / self.sim.cfg.drive.max_wheel_torque
         obs[np.isnan(obs)] = 0.0
         return np.clip(obs, -10.0, 10.0, out=obs).astype(np.float32)
 

@@ -84,6 +84,7 @@ SOIL_COLORS: dict[str, tuple[float, float, float, float]] = {
     "mud": (0.4, 0.3, 0.2, 1.0),
 }
 _DEFAULT_COLOR = (0.55, 0.55, 0.5, 1.0)
+_F64 = np.dtype(np.float64)
 # PyBullet caps a mesh built from arrays at 131072 vertices and 524288 indices
 # (B3_MAX_NUM_VERTICES / B3_MAX_NUM_INDICES); a grid mesh of V vertices has ~6 V indices.
 _PB_MAX_GRID_VERTICES = 87_000
@@ -229,8 +230,8 @@ class HeightMapSurface(Surface):
         table[k:, 3 * k :] = -deriv / self.dy
         self._table = table
         self._origin = np.array([self.x0, self.y0])
-        self._inv_d = np.array([1.0 / self.dx, 1.0 / self.dy])
-        self._upper = np.array([self.nx - 1.0, self.ny - 1.0])
+        self._inv_d = (1.0 / self.dx, 1.0 / self.dy)
+        self._upper = (self.nx - 1.0, self.ny - 1.0)
 
     # ------------------------------------------------------------------ queries
     def height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -240,14 +241,20 @@ class HeightMapSurface(Surface):
 
     def height_and_normal(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Height (m, shape of ``x``) and upward unit normal (``x.shape + (3,)``)."""
-        shape, x, y = broadcast_points(x, y)
+        simple = (  # the simulator's query: two float vectors (strided views are fine)
+            type(x) is np.ndarray and type(y) is np.ndarray and x.ndim == 1
+            and x.shape == y.shape and x.dtype == _F64 and y.dtype == _F64
+        )  # fmt: skip
+        shape = x.shape
+        if not simple:
+            shape, x, y = broadcast_points(x, y)
         h = np.empty(x.shape[0])
         n = np.empty((x.shape[0], 3))
         _height_normal_kernel(
             self._flat, self._ncols, self._k, self._table, self.x0, self.y0,
             self._inv_d[0], self._inv_d[1], self._upper[0], self._upper[1], x, y, h, n,
         )  # fmt: skip
-        return h.reshape(shape), n.reshape(shape + (3,))
+        return (h, n) if simple else (h.reshape(shape), n.reshape(shape + (3,)))
 
     def gradient(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Slopes (dh/dx, dh/dy), shape ``x.shape + (2,)`` (dimensionless)."""
