@@ -30,7 +30,7 @@ from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import GroundModel, as_terrain
 from skidsteer_env.terrain.surface import Surface
 from skidsteer_env.vehicle.drive import DriveCommand, WheelDrive
-from skidsteer_env.vehicle.kinematics import chain_geometry, wheel_kinematics
+from skidsteer_env.vehicle.kinematics import chain_geometry, joint_torques, wheel_kinematics
 from skidsteer_env.vehicle.multibody import VehicleBody, build_vehicle
 from skidsteer_env.vehicle.suspension import Suspension, SuspensionForces
 from skidsteer_env.vehicle.tire import TireModel, TireOutput
@@ -467,20 +467,14 @@ class Simulator:
             self._wheels, tire.force.tolist(), tire.point.tolist(), strict=True
         ):
             apply_force(body, link, force, point, world, cid)
-        self._joint_torque[:6] = susp.torque
-        self._joint_torque[6:] = torque
-        if ground.has_soft_soil:
-            # The soil's moment M_i about each axle beyond that of its forces: a couple on the
-            # wheel alone. Every axle is the chassis y axis, so it is applied as the wheel joint
-            # torque +M_i (-M_i on the arm), the arm joint torque +M_i (-M_i on the chassis) and
-            # sum(M_i) on the chassis: one PyBullet call instead of six external torques.
-            moments = tire.moment
-            self._joint_torque[:6] += moments
-            self._joint_torque[6:] += moments
-            total = float(moments.sum())
-            if total != 0.0:
-                couple = (total * rot[0, 1], total * rot[1, 1], total * rot[2, 1])
-                pb.applyExternalTorque(body, -1, couple, world, cid)
+        # The soil's moment M_i about each axle beyond that of its forces (0 on hard ground): a
+        # couple on the wheel alone. Every axle is the chassis y axis, so it is applied as the
+        # wheel joint torque +M_i (-M_i on the arm), the arm joint torque +M_i (-M_i on the
+        # chassis) and sum(M_i) on the chassis: one PyBullet call instead of six external torques.
+        total = joint_torques(susp.torque, torque, tire.moment, self._joint_torque)
+        if total != 0.0:
+            couple = (total * rot[0, 1], total * rot[1, 1], total * rot[2, 1])
+            pb.applyExternalTorque(body, -1, couple, world, cid)
         if self._aero_k > 0.0:
             vx, vy, vz = self._lin
             k = -self._aero_k * math.sqrt(vx * vx + vy * vy + vz * vz)

@@ -1,4 +1,5 @@
-"""Wheel-centre kinematics of the roadarm chain, from the chassis state and joint coordinates.
+"""Wheel-centre kinematics of the roadarm chain, from the chassis state and joint coordinates,
+and the joint torques that carry the soil's axle moments.
 
 Chassis (the multibody base) -> roadarm (revolute about the vehicle y axis at its pivot) ->
 wheel (revolute about y at the arm end). With R the chassis rotation (from its quaternion), o
@@ -68,3 +69,20 @@ def chain_geometry(pivots: np.ndarray, cg: np.ndarray, arm_dirs: np.ndarray, len
     pivots = np.ascontiguousarray(np.asarray(pivots, dtype=float) - np.asarray(cg, dtype=float))
     arms = np.ascontiguousarray(np.asarray(arm_dirs, dtype=float) * np.asarray(lengths)[:, None])
     return pivots, arms
+
+
+@njit(cache=True)
+def joint_torques(arm_torque, wheel_torque, axle_moment, out):
+    """Joint torques (2N,: arms, then wheels) into ``out`` for the suspension torques
+    ``arm_torque`` (N,), the drive torques ``wheel_torque`` (N,) and the soil's axle moments
+    ``axle_moment`` (N,): a couple M_i on wheel i alone is +M_i on its spin joint (-M_i on the
+    arm) plus +M_i on its arm joint (-M_i on the chassis), the chassis getting the returned sum
+    of M_i as an external couple about its y axis (every axle is parallel to it)."""
+    n = arm_torque.shape[0]
+    total = 0.0
+    for i in range(n):
+        m = axle_moment[i]
+        out[i] = arm_torque[i] + m
+        out[n + i] = wheel_torque[i] + m
+        total += m
+    return total
