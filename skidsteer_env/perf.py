@@ -27,20 +27,18 @@ def _bare_substeps(sim: Simulator, n: int) -> float:
     torques = sim._joint_torque.tolist()
     drag, com = list(sim.drag), [0.0, 0.0, 0.0]
     start = time.perf_counter()
-    for _ in range(n):
-        pb.getBasePositionAndOrientation(body, physicsClientId=cid)
-        pb.getBaseVelocity(body, physicsClientId=cid)
-        pb.getJointStates(body, joints, physicsClientId=cid)
-        pb.getLinkState(body, wheels[0], computeForwardKinematics=1, physicsClientId=cid)
-        for i, link in enumerate(wheels):
-            pb.applyExternalForce(
-                body, link, forces[i], points[i], pb.WORLD_FRAME, physicsClientId=cid
-            )
-        pb.applyExternalForce(body, -1, drag, com, pb.WORLD_FRAME, physicsClientId=cid)
+    for _ in range(n):  # the calls of Simulator._query and _substep, passed as it passes them
+        pb.getBasePositionAndOrientation(body, cid)
+        pb.getBaseVelocity(body, cid)
+        pb.getJointStates(body, joints, cid)
+        pb.getLinkState(body, wheels[0], 0, 1, cid)
+        for link, force, point in zip(wheels, forces, points, strict=True):
+            pb.applyExternalForce(body, link, force, point, pb.WORLD_FRAME, cid)
+        pb.applyExternalForce(body, -1, drag, com, pb.WORLD_FRAME, cid)
         pb.setJointMotorControlArray(
             body, joints, pb.TORQUE_CONTROL, forces=torques, physicsClientId=cid
         )
-        pb.stepSimulation(physicsClientId=cid)
+        pb.stepSimulation(cid)
     return time.perf_counter() - start
 
 

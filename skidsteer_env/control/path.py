@@ -65,9 +65,7 @@ class Path:
 
     def point_at(self, s: float) -> np.ndarray:
         """Position (2,) at arc length ``s`` (clamped to the path)."""
-        s = min(max(s, 0.0), self.length)
-        i = min(int(np.searchsorted(self.s, s, side="right")) - 1, len(self.seg_len) - 1)
-        return self.points[i] + self.seg_dir[i] * (s - self.s[i])
+        return self.points_at(np.array([s], dtype=float))[0]
 
     def heading_at(self, s: float) -> float:
         """Tangent direction (rad) at arc length ``s``."""

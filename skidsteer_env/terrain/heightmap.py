@@ -288,9 +288,9 @@ class HeightMapSurface(Surface):
         With ``soil_map``, each visual triangle is coloured by the dominant soil at its centroid
         (colours from ``soil_colors``, then ``SOIL_COLORS``); otherwise uniformly ``color``.
         """
-        bands = self._pybullet_bands()
+        x_min, x_max, _, _ = self.extent
         shapes, centres = [], []
-        for j0, j1 in bands:
+        for j0, j1 in self._pybullet_bands():
             rows = self.heights[j0 : j1 + 1]
             shapes.append(
                 pb.createCollisionShape(
@@ -303,7 +303,6 @@ class HeightMapSurface(Surface):
                 )
             )
             # Bullet centres each shape on its bounding box
-            x_min, x_max, _, _ = self.extent
             y_mid = self.y0 + self.dy * 0.5 * (j0 + j1)
             z_mid = 0.5 * (float(rows.min()) + float(rows.max()))
             centres.append(np.array([0.5 * (x_min + x_max), y_mid, z_mid]))
@@ -358,7 +357,7 @@ class HeightMapSurface(Surface):
             j1 = min(j0 + rows - 1, self.ny - 1)
             bands.append((j0, j1))
             j0 = j1
-        return bands or [(0, self.ny - 1)]
+        return bands  # ny >= 2: at least one band
 
     def _visual_mesh(self) -> tuple[np.ndarray, np.ndarray]:
         """Decimated vertices (V, 3) in world frame and triangles (T, 3) of the visual mesh."""
