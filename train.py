@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,7 @@ import yaml
 from skidsteer_env.cli import count_arg, seed_arg
 from skidsteer_env.config.base import apply_overrides, load_yaml
 from skidsteer_env.errors import SkidSteerError
+from skidsteer_env.io import write_json
 
 AGENTS = Path(__file__).resolve().parent / "agents"
 INSTALL_HINT = (
@@ -202,7 +204,10 @@ def main(argv: list[str] | None = None) -> int:
         from agents.curriculum import curriculum_callback
 
         start = model.num_timesteps if args.resume else 0
-        schedule = curriculum_callback(curriculum, args.total_timesteps + start, start)
+        record = out / "curriculum.json"
+        resumed = json.loads(record.read_text()) if args.resume and record.is_file() else None
+        schedule = curriculum_callback(curriculum, args.total_timesteps + start, start,
+                                       record=record, resume=resumed)  # fmt: skip
         callbacks.append(schedule)
     if not args.no_progress:
         callbacks.append(_progress_callback(args.total_timesteps))
@@ -210,9 +215,7 @@ def main(argv: list[str] | None = None) -> int:
                 reset_num_timesteps=args.resume is None)  # fmt: skip
     model.save(out / "final_model.zip")
     if schedule is not None:
-        import json
-
-        (out / "curriculum.json").write_text(json.dumps(schedule.schedule.state(), indent=1))
+        write_json(out / "curriculum.json", schedule.schedule.state())
     if cfg["normalize"]:
         venv.save(str(out / "vecnormalize.pkl"))
     venv.close()

@@ -21,11 +21,14 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
+from pathlib import Path
 from typing import Any
 
 from skidsteer_env.envs.options import number, whole_number
 from skidsteer_env.errors import ConfigError
+from skidsteer_env.io import write_json
 
 SCHEDULES = ("linear", "success")
 LINEAR_STAGES = 20  # a linear schedule's steps (each one a call to every worker)
@@ -101,16 +104,32 @@ class DifficultySchedule:
         """The settings and where the difficulty rose (steps, high), for the run's record."""
         return {"settings": asdict(self.cfg), "high": self.high, "raised_at": self.raised_at}
 
+    def restore(self, state: Mapping[str, Any]) -> None:
+        """Continue from a recorded :meth:`state` (a resumed run keeps the difficulty it had
+        reached instead of starting the curriculum again)."""
+        self.high = float(state["high"])
+        self.raised_at = [(int(s), float(h)) for s, h in state["raised_at"]]
 
-def curriculum_callback(cfg: CurriculumConfig, total_steps: int, start_steps: int = 0):
+
+def curriculum_callback(
+    cfg: CurriculumConfig,
+    total_steps: int,
+    start_steps: int = 0,
+    record: Path | None = None,
+    resume: Mapping[str, Any] | None = None,
+):
     """An SB3 callback that runs :class:`DifficultySchedule` and sets every training
-    environment's difficulty range through ``env_method("set_difficulty", high, low)``."""
+    environment's difficulty range through ``env_method("set_difficulty", high, low)``.
+    ``record``: a JSON file rewritten at every rise (the state a resumed run reads back as
+    ``resume``)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class Curriculum(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
             self.schedule = DifficultySchedule(cfg, total_steps)
+            if resume is not None:
+                self.schedule.restore(resume)
 
         def _on_training_start(self) -> None:
             self.schedule.update(start_steps, [])
@@ -124,6 +143,8 @@ def curriculum_callback(cfg: CurriculumConfig, total_steps: int, start_steps: in
             ]
             if self.schedule.update(self.num_timesteps, done):
                 self._apply()
+                if record is not None:
+                    write_json(record, self.schedule.state())
             return True
 
         def _apply(self) -> None:

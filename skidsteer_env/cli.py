@@ -190,6 +190,10 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument("--vehicle", default="prototype", help="vehicle name or YAML path")
     val.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     val.add_argument("--spread", action="store_true", help="skid turn under small perturbations")
+    val.add_argument("--fit", action="store_true",
+                     help="first fit the skid turn's unpublished numbers to Table 1's calibration "
+                          "targets (differential evolution, ~2000 runs, 15-30 min)")  # fmt: skip
+    val.add_argument("--seed", type=seed_arg, default=0, help="of the --fit search")
     val.add_argument("--out", required=True, help="output folder")
     val.add_argument("--json", action="store_true", help="print the report as JSON")
     demo = sub.add_parser("demo", help="the main job: run the standard maneuvers headless")
@@ -422,6 +426,8 @@ def _validate(args: argparse.Namespace) -> int:
     from skidsteer_env.validation.report import validate
 
     vehicle = load_vehicle(args.vehicle, args.overrides)  # a bad key stops before any run
+    if args.fit:
+        vehicle = _fit_skid_turn(vehicle, args.out, args.seed)
     report = validate(args.out, vehicle, spread=args.spread)
     if args.json:
         print(json.dumps(to_jsonable(report)))
@@ -433,6 +439,26 @@ def _validate(args: argparse.Namespace) -> int:
     passed = sum(c["passed"] for c in report["checks"])
     print(f"{passed} of {len(report['checks'])} paper figures met; report in {args.out}/")
     return 0
+
+
+def _fit_skid_turn(vehicle, out: str, seed: int):
+    """Fit the skid turn (``validation.skid_calibration``), write ``OUT/skid_calibration.json``
+    and return ``vehicle`` with the fitted numbers."""
+    from tqdm import tqdm
+
+    from skidsteer_env.config import with_overrides
+    from skidsteer_env.validation.skid_calibration import fit, overrides, write_record
+
+    with tqdm(desc="skid-turn fit", unit=" runs") as bar:
+
+        def progress(n: int, best: float) -> None:
+            bar.update(1)
+            bar.set_postfix(best=f"{best:.3g}", refresh=False)
+
+        result = fit(vehicle, seed=seed, progress=progress)
+    path = write_record(result, vehicle, Path(out) / "skid_calibration.json")
+    print(f"fitted: {path}")
+    return with_overrides(vehicle, overrides(vehicle, result["best"].values))
 
 
 def _demo(args: argparse.Namespace) -> int:

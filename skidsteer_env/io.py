@@ -27,6 +27,15 @@ def asset_path(*parts: str) -> Path:
     return ASSETS_DIR.joinpath(*parts)
 
 
+def _read_umask() -> int:
+    mask = os.umask(0o022)  # the only way to read it; read once, at import, before any thread
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     """Yield a temporary path next to ``path``; move it into place only if the block succeeds."""
@@ -38,6 +47,7 @@ def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; written files get the usual mode
         os.replace(tmp, target)
     finally:
         if os.path.exists(tmp):

@@ -25,6 +25,20 @@ def test_success_schedule_rises_only_when_the_window_completes_often_enough():
     assert [h for _, h in s.state()["raised_at"]] == pytest.approx([0.2, 0.3, 0.4])
 
 
+def test_a_resumed_schedule_keeps_the_difficulty_it_had_reached():
+    cfg = CurriculumConfig(start=0.1, end=1.0, increment=0.1, window=2, threshold=1.0)
+    s = DifficultySchedule(cfg, 1000)
+    s.update(5, [True, True])
+    s.update(9, [True, True])
+    state = json.loads(json.dumps(s.state()))  # as curriculum.json holds it
+    resumed = DifficultySchedule(cfg, 2000)
+    resumed.restore(state)
+    assert resumed.high == pytest.approx(0.3)
+    assert not resumed.update(9, [])  # no rise without a full window of successes
+    assert resumed.update(20, [True, True]) and resumed.high == pytest.approx(0.4)
+    assert [h for _, h in resumed.state()["raised_at"]] == pytest.approx([0.1, 0.2, 0.3, 0.4])
+
+
 def test_linear_schedule_reaches_the_end_at_the_ramp_in_stages():
     s = DifficultySchedule(CurriculumConfig(schedule="linear", start=0.0, end=1.0, low=0.0,
                                             ramp=0.5), 1000)  # fmt: skip

@@ -1,8 +1,8 @@
 """The skid turn says what happened (issue 14): in place on the calibrated vehicle
-(``prototype-skid-calibrated``), flagged when the vehicle orbits (``prototype``, whose Chrono
-truck curves fall steeply past the peak); the per-motor torques predicted better than the
-paper's own model (not yet: 50 N m); the wide-tire camber contact, the force-slip presets and
-the layout keys it rests on."""
+(``prototype-skid-calibrated``) and at its calibration targets with every wheel down, flagged
+when the vehicle orbits (``prototype``, whose Chrono truck curves fall steeply past the peak);
+the per-motor torques predicted better than the paper's own model (not yet: 58.8 N m); the
+wide-tire camber contact, the force-slip presets and the layout keys it rests on."""
 
 from __future__ import annotations
 
@@ -34,6 +34,18 @@ def test_calibrated_prototype_spins_in_place(validation):
     assert validation["summary"]["in_place_fraction"] == 1.0
 
 
+def test_calibrated_prototype_meets_its_calibration_targets_on_all_wheels(validation):
+    """What the fit was asked for: yaw within 5% of 360 deg, roll within 1 deg of 14.5, the
+    side-mean torques within 10 N m (one sigma) of 157/165, every wheel on the ground."""
+    assert validation["yaw_total_deg"] == pytest.approx(-360.0, rel=0.05)
+    assert validation["max_roll_deg"] == pytest.approx(14.5, abs=1.0)
+    sides = {r["quantity"]: r for r in validation["table"] if "side mean torque" in r["quantity"]}
+    for row in sides.values():
+        assert row["ours"] == pytest.approx(row["measured"], abs=10.0), row
+    assert not validation["summary"]["wheels_lifted"]
+    assert min(validation["summary"]["min_wheel_load_n"].values()) > 1000.0
+
+
 def test_validation_marks_targets_and_predictions(validation):
     assert validation["paper_model_torque_mae_nm"] == PAPER_MODEL_MAE_NM
     roles = {row["quantity"]: row["role"] for row in validation["table"]}
@@ -41,14 +53,16 @@ def test_validation_marks_targets_and_predictions(validation):
     assert roles["yaw total"] == roles["max roll"] == "calibration target"
     assert [m["motor"] for m in validation["motors"]] == ["LF", "LM", "LR", "RF", "RM", "RR"]
     assert {c["name"] for c in validation["checks"]} and all(
-        set(c) == {"name", "paper", "ours", "passed"} for c in validation["checks"]
+        set(c) - {"why"} == {"name", "paper", "ours", "passed"} for c in validation["checks"]
     )
+    assert all(c["passed"] is False for c in validation["checks"] if "why" in c)
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 14 goal not met: 50.2 N m on prototype-skid-calibrated (the middle-arm "
-    "jacking of the in-hub motors loads LM far above RM, where the test shows them equal)",
+    reason="issue 14 goal not met: 58.8 N m predicted on prototype-skid-calibrated; the "
+    "calibration targets leave the split open (38-82 N m over the sets they cannot tell apart, "
+    "assets/validation/skid_calibration.json)",
 )
 def test_predicted_per_motor_torques_beat_the_papers_model(validation):
     assert validation["torque_mae_predicted_nm"] < PAPER_MODEL_MAE_NM

@@ -1,17 +1,26 @@
-# The prototype (prototype.yaml) with the numbers the paper does not publish chosen against its
-# skid turn (issue 14): Table 1's side-mean motor torques and speeds, the 360 deg in 10 s and
-# the 14.5 deg roll only; the six per-motor torques are predictions. Chosen with skidsteer
-# calibrate (bounded least squares, Python API, 5 and 9 parameters) and then by hand around its
-# result, because the fit's optimum left the spot (the objective jumps where the spin turns into
-# an orbit) - every number below that differs from prototype.yaml says why beside it.
-# Skid turn: in place (drift 0.18 m), roll 15.0 deg (measured 14.5), per-motor error 50 N m
-# (paper model 47.7; prototype.yaml 84 over its short in-place phase), yaw -625 deg (target
-# -360: missed), side means 116/110 N m (targets 157/165: missed); the left front wheel
-# unloads to zero in the turn (all wheels on the ground: missed).
-# NOT the default vehicle: the goals are not all met, and the rest of the project does not yet
-# work with it - gear 27 puts the MC_AC75's 1047 rad/s at 19.4 m/s (top speed 25 m/s fails),
-# the soft struts and long travel change the lane change (2.5 m shift), the navigator's curves
-# and the energy tests pinned on prototype.yaml.
+# The prototype (prototype.yaml) with the numbers the paper does not publish fitted to its skid
+# turn (issue 14): `skidsteer validate --vehicle <previous version of this file> --fit --seed 0`
+# (skidsteer_env/validation/skid_calibration.py; the record of the fit, with every set within a
+# chi2 of 4 of the best, is assets/validation/skid_calibration.json). Fitted to the calibration
+# targets only: Table 1's side-mean motor torques and speeds, the 360 deg in 10 s and the
+# 14.5 deg roll, with the spin kept in place (drift < 0.25 m) and every wheel loaded (> 1 kN).
+# The six per-motor torques are predictions. Nine numbers, each with its bounds in
+# skid_calibration.PARAMETERS; the values below are the fit's, rounded to 4-5 digits.
+# Skid turn: yaw -357 deg (target -360), roll 14.4 deg (14.5), side means 162/163 N m
+# (157/165), drift 0.18 m, lowest wheel load 4.2 kN (LF). A second seed finds the same
+# calibration (yaw -362, roll 14.7, 159/162 N m) with different numbers.
+# Predicted per-motor torque error 58.8 N m (second seed 51.4; the paper's own model 47.7): the
+# targets leave the split between the motors of a side open. Over the 228 sets of the fit within
+# a chi2 of 4 of the best, the prediction spans 38-82 N m (median 59).
+# NOT the default vehicle, because one vehicle cannot be both (docs/PHYSICS.md 9.1): the spin at
+# 80 rad/s needs a slow tread, R x 80 / G of 1.1-1.4 m/s in a Coulomb estimate and 1.79 m/s in
+# this model (G / R = 44.7 per m), and the 25 m/s design needs G / R <= 42 per m at the
+# MC_AC75's 1047 rad/s (top speed here 23.4 m/s).
+# The paper measured "a similarly designed prototype" (Sec. 3.1), not its 25 m/s design.
+# Its struts are far softer than a road vehicle's (ride 0.34 Hz middle, 0.43 Hz ends, against
+# ~1-1.5 Hz; static strut sag up to 1.3 m): with roadarms 0.7 m long and horizontal, a 14.5 deg roll needs them.
+# Shorter or steeper arms jack more and would allow stiffer struts; the fit did not vary the arm
+# geometry (noted in the issue's closing note).
 #
 # prototype.yaml's own description, for the numbers not changed here:
 # The reference prototype: a ~9 t six-wheeled, skid-steered series hybrid (paper, Sec. 2).
@@ -47,45 +56,41 @@ chassis:
 # whole wheels off the ground and the navigator could not hold a 20 m curve at 10 m/s; at 0.7 m
 # the skid turn also comes closer to Table 1 (torque error 75 vs 103 N m). Assumption, chosen.
 roadarms:
-  LF: {pivot: [0.80, 1.0, 0.0], orientation: leading, length: 0.7, design_angle: 0.0,
-       strut_chassis_point: [1.22, 1.0, 0.6], strut_arm_point: 0.42}
-  LM: {pivot: [0.70, 1.0, 0.0], orientation: trailing, length: 0.7, design_angle: 0.0,
-       strut_chassis_point: [0.28, 1.0, 0.6], strut_arm_point: 0.42}
-  LR: {pivot: [-0.80, 1.0, 0.0], orientation: trailing, length: 0.7, design_angle: 0.0,
-       strut_chassis_point: [-1.22, 1.0, 0.6], strut_arm_point: 0.42}
-  RF: {pivot: [0.80, -1.0, 0.0], orientation: leading, length: 0.7, design_angle: 0.0,
-       strut_chassis_point: [1.22, -1.0, 0.6], strut_arm_point: 0.42}
-  RM: {pivot: [0.70, -1.0, 0.0], orientation: trailing, length: 0.7, design_angle: 0.0,
-       strut_chassis_point: [0.28, -1.0, 0.6], strut_arm_point: 0.42}
-  RR: {pivot: [-0.80, -1.0, 0.0], orientation: trailing, length: 0.7, design_angle: 0.0,
-       strut_chassis_point: [-1.22, -1.0, 0.6], strut_arm_point: 0.42}
+  # Fitted wheelbase 3.888 m and track 1.885 m (was 3.0 and 2.0): arms as before (0.7 m,
+  # horizontal, vertical struts 0.42 m along them), moved with the wheel centres.
+  LF: {pivot: [1.2442, 0.94250, 0.0], orientation: leading, length: 0.7, design_angle: 0.0,
+       strut_chassis_point: [1.6642, 0.94250, 0.6], strut_arm_point: 0.42}
+  LM: {pivot: [0.70, 0.94250, 0.0], orientation: trailing, length: 0.7, design_angle: 0.0,
+       strut_chassis_point: [0.28, 0.94250, 0.6], strut_arm_point: 0.42}
+  LR: {pivot: [-1.2442, 0.94250, 0.0], orientation: trailing, length: 0.7, design_angle: 0.0,
+       strut_chassis_point: [-1.6642, 0.94250, 0.6], strut_arm_point: 0.42}
+  RF: {pivot: [1.2442, -0.94250, 0.0], orientation: leading, length: 0.7, design_angle: 0.0,
+       strut_chassis_point: [1.6642, -0.94250, 0.6], strut_arm_point: 0.42}
+  RM: {pivot: [0.70, -0.94250, 0.0], orientation: trailing, length: 0.7, design_angle: 0.0,
+       strut_chassis_point: [0.28, -0.94250, 0.6], strut_arm_point: 0.42}
+  RR: {pivot: [-1.2442, -0.94250, 0.0], orientation: trailing, length: 0.7, design_angle: 0.0,
+       strut_chassis_point: [-1.6642, -0.94250, 0.6], strut_arm_point: 0.42}
 
 roadarm:
   mass: 60.0            # forged steel arm with hub carrier; assumption
   inertia: 2.5          # ~ m L^2 / 12 for a 0.7 m arm; assumption
 
-# Calibrated to the paper's skid turn (issue 14; Table 1 side means, 360 deg in 10 s, 14.5 deg
-# roll; per-motor torques predicted, not fitted). Before: one rate 164.5 kN/m for a 1.1 Hz ride
-# (1240 kg per corner, motion ratio 0.6), free length 0.7232 m, stops at +-0.15 m: roll 3.0 deg
-# (capped near atan(0.3 / 2) = 8.5 deg by the stops), and the even load split let the middle
-# motors carry 50% of a side's torque where the test shows 69%.
-# Strut design length 0.6 m; free length = 0.6 m + static strut force / rate, with the static
-# strut force of the split below (20.3 kN per strut on average).
+# Fitted (was one rate 164.5 kN/m for a 1.1 Hz ride, free length 0.7232 m, an even split):
+# rates per axle and a static split end : middle : end = 0.687 : 1.627 : 0.687 of the mean
+# strut force (the middle wheels carry 54% of the weight). Strut design length 0.6 m; free
+# length = 0.6 m + share x 20.3 kN / rate (the mean static strut force of the prototype).
 strut:
-  rate: 40000.0         # middle struts (axles below); softer for the 14.5 deg roll (was 164500)
-  damping: 14300.0      # unchanged (wheel 5.1 kN s/m); ride damping now ~0.6 of critical
-  free_length: 1.412    # middle: 0.6 + 1.6 x 20.3 kN / 40 kN/m (was 0.7232)
+  rate: 25077.0         # middle struts (the axles below change the ends)
+  damping: 14300.0      # unchanged (wheel 5.1 kN s/m)
+  free_length: 1.9171   # 0.6 + 1.627 x 20.3 kN / 25.08 kN/m
   rebound_damping_factor: 1.0
   axles:
-    # Static split 0.7 : 1.6 : 0.7 (front : middle : rear, shares of the mean strut force):
-    # the middle wheels carry 53% of the weight. The test's per-motor torques (middle motors 69%
-    # of a side) point to a middle-heavy load, and the preload is what sets it (issue 14).
-    front: {rate: 28000.0, free_length: 1.1075}  # 0.6 + 0.7 x 20.3 kN / 28 kN/m; softer ends unload LF less (it still lifts)
-    rear: {rate: 28000.0, free_length: 1.1075}   # as front
+    front: {rate: 17369.0, free_length: 1.4023}  # 0.6 + 0.687 x 20.3 kN / 17.37 kN/m
+    rear: {rate: 17369.0, free_length: 1.4023}   # as front
 
 bump_stop:
-  jounce: 0.35          # was 0.15: 14.5 deg of roll over a 2 m track needs ~0.26 m per side
-  rebound: 0.35         # was 0.15 (as jounce)
+  jounce: 0.3467        # fitted (was 0.15: the stops capped the roll near 8.5 deg)
+  rebound: 0.3467       # fitted, as jounce
   stiffness: 500000.0   # rubber stop rate at the wheel; assumption
   progressive: 1.0      # cubic hardening on: F = k d (1 + (d / 0.02)^2)
   progressive_length: 0.02
@@ -98,7 +103,7 @@ wheel:
 
 tire:
   model: force-slip
-  radius: 0.5           # Table 1 class (PHYSICS.md section 1)
+  radius: 0.5830        # fitted (prototype 0.5)
   width: 0.35           # assumption (truck tire)
   radial_stiffness: 1.0e6   # N/m, truck tire order of magnitude; assumption
   radial_damping: 2500.0    # N s/m; assumption
@@ -112,14 +117,21 @@ tire:
   carcass_pressure: 30000.0     # Pa; assumption
   force_slip:
     nominal_load: 15000.0   # p_n: about the static wheel load of this vehicle
-    preset: truck-dry-asphalt  # assets/tires: Chrono truck curves, sliding 0.75 both ways (Wong)
+    # The truck-dry-asphalt curves (Chrono truck slopes and slips, one sliding value both ways)
+    # at a fitted friction level of 0.8616 x theirs: sliding 0.646 at p_n, as the 0.65 given
+    # for dry asphalt by Noon (Engineering Analysis of Vehicular Accidents, CRC 1994).
+    preset: truck-dry-asphalt
+    longitudinal:
+      nominal: {peak: 0.77543, sliding: 0.64619}
+      double: {peak: 0.67032, sliding: 0.55831}
+    lateral:
+      nominal: {peak: 0.65395, sliding: 0.64619}
+      double: {peak: 0.62552, sliding: 0.55831}
 
 drive:
-  # Calibrated (issue 14): was 20. The yaw of the spin is set by the tread speed R x 80 rad/s / G
-  # (with Coulomb-like sliding the yaw rate scales with it); 27 brings 0.5 m x 80 / 27 = 1.48 m/s.
-  # Top speed 25 m/s is 1350 rad/s motor (12,900 rpm), above the MC_AC75's 10,000 rpm.
-  gear_ratio: 27.0
-  max_wheel_torque: 13171.0 # 271 N m x 1.8 overtorque x 27 (MC_AC75 class, PHYSICS.md 6); was x 20
+  # Fitted (was 20): with the radius, G / R = 44.7 per m, a tread speed of 1.79 m/s at 80 rad/s.
+  gear_ratio: 26.047
+  max_wheel_torque: 12706.0 # 271 N m x 1.8 overtorque x 26.047 (MC_AC75 class, PHYSICS.md 6)
   max_brake_torque: 12000.0  # per wheel; locks a wheel at 0.9 x 2 p_n x R with margin; assumption
   speed_controller: {kp: 3000.0, ki: 15000.0}  # per side, at the wheel; tuned here
 

@@ -29,6 +29,7 @@ PAPER = {
 }
 SHIFT_TOLERANCE_M = 0.2
 GENERATOR_TOLERANCE_KW = 5.0
+SOURCE_LIMITED = 0.98  # of the battery's discharge current limit: the run-up is source-limited
 S_LENGTH_M: float = LaneChangeParams.model_fields["length"].default  # the scenario's own S
 
 
@@ -41,7 +42,8 @@ def lane_change_validation(
     vehicle: str | os.PathLike | VehicleConfig = "prototype",
 ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """Run the lane change on ``vehicle``: (figures with their checks, the signals)."""
-    result = run_scenario("lane-change", ScenarioOptions(vehicle=vehicle))
+    options = ScenarioOptions(vehicle=vehicle)
+    result = run_scenario("lane-change", options)
     sig, s = result.signals, result.summary
     s_samples = in_s(sig)
 
@@ -79,8 +81,35 @@ def lane_change_validation(
                generator is not None
                and abs(generator - PAPER["generator_power_in_s_kw"]) <= GENERATOR_TOLERANCE_KW),
     ]  # fmt: skip
+    reasons = _reasons(figures, sig, options.vehicle_config())
+    for c in checks:
+        if not c["passed"] and c["name"] in reasons:
+            c["why"] = reasons[c["name"]]
     return figures | {"checks": checks}, sig
 
 
+def _reasons(figures: dict[str, Any], sig: dict[str, np.ndarray], cfg: VehicleConfig) -> dict:
+    """Why a lane-change figure is missed, from the run itself (by check name)."""
+    out = {}
+    peak = int(np.argmax(sig["bus_power_w"]))
+    limit_a = cfg.power.battery.max_discharge_current_a * cfg.power.battery.cells_parallel
+    current, battery_kw = sig["battery_current_a"][peak], sig["battery_power_w"][peak] / 1e3
+    if current >= SOURCE_LIMITED * limit_a:
+        out["lane change: peak bus power up to 150 kW"] = (
+            f"the run-up is source-limited: at the peak the battery gives {battery_kw:.0f} kW at "
+            f"{current:.0f} A, its discharge limit ({limit_a:.0f} A), and the generator "
+            f"{sig['generator_power_w'][peak] / 1e3:.0f} kW; the paper's 150 kW is the capacity "
+            "of its own pack and genset, which it does not publish"
+        )
+    engine = figures["engine_power_in_s_kw"]
+    if engine is not None and engine < PAPER["generator_power_in_s_kw"] - GENERATOR_TOLERANCE_KW:
+        out[f"lane change: generator about 15 kW in the S (+-{GENERATOR_TOLERANCE_KW:g})"] = (
+            f"a generator cannot give more than its engine ({engine:.1f} kW in the S): with the "
+            "engine under 10 kW, 15 kW from the generator is not possible in steady state"
+        )
+    return out
+
+
 def _check(name: str, paper: float, ours: float | None, passed: bool) -> dict[str, Any]:
+    """A check; a failed one may carry ``why`` (a reason computed from the run)."""
     return {"name": name, "paper": paper, "ours": ours, "passed": bool(passed)}

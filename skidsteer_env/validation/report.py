@@ -68,6 +68,10 @@ def markdown(report: dict[str, Any]) -> str:
              "| check | paper | ours | passed |", "|---|---|---|---|"]  # fmt: skip
     lines += [f"| {c['name']} | {_fmt(c['paper'])} | {_fmt(c['ours'])} | {_fmt(c['passed'])} |"
               for c in report["checks"]]  # fmt: skip
+    missed = [c for c in report["checks"] if not c["passed"]]
+    if missed:
+        lines += ["", "Why the missed ones are missed:", ""]
+        lines += [f"- {c['name']}: {c.get('why', 'no reason known')}." for c in missed]
     skid = report["skid_turn"]
     lines += ["", "## Skid turn (Table 1)", "",
               "| quantity | unit | measured | paper's model | ours | role |",

@@ -9,12 +9,18 @@ prediction, to be set against the paper's own model (47.7 N m mean absolute erro
 
 from __future__ import annotations
 
+import math
 import os
 from typing import Any
 
 from skidsteer_env.config import VehicleConfig
 from skidsteer_env.scenarios.base import ScenarioOptions
-from skidsteer_env.scenarios.skid_turn import DRIFT_LIMIT_M, paper_skid_turn, skid_turn
+from skidsteer_env.scenarios.skid_turn import (
+    DRIFT_LIMIT_M,
+    LIFTED_N,
+    paper_skid_turn,
+    skid_turn,
+)
 from skidsteer_env.vehicle.wheels import WHEELS
 
 CALIBRATION_TARGETS = (
@@ -125,7 +131,22 @@ def skid_turn_validation(
             "ours": s["drift_m"],
             "passed": not s["drifted"],
         },
+        {
+            "name": f"skid turn: every wheel on the ground (over {LIFTED_N:g} N)",
+            "paper": LIFTED_N,
+            "ours": min(s["min_wheel_load_n"].values()),
+            "passed": not s["wheels_lifted"],
+        },
     ]
+    fitted = _fit_record(vehicle)
+    if fitted is not None and mae >= paper_mae:
+        lo, hi = (fitted["spread"]["torque_mae_nm"][k] for k in ("min", "max"))
+        checks[0]["why"] = (
+            f"the calibration targets leave the torque split between the motors of a side open: "
+            f"over the {fitted['spread']['sets']} parameter sets of the fit within a chi2 of "
+            f"{fitted['spread']['delta_chi2']:g} of the best, the predicted error spans "
+            f"{lo:.0f}-{hi:.0f} N m"
+        )
     out = {
         "yaw_total_deg": s["yaw_total_deg"],
         "max_roll_deg": s["max_roll_deg"],
@@ -142,4 +163,22 @@ def skid_turn_validation(
     }
     if spread:
         out["spread"] = s["spread"]
+    if fitted is not None:
+        out["calibration"] = {"objective": fitted["best"]["objective"],
+                              "prediction_spread": fitted["spread"]}  # fmt: skip
     return out
+
+
+def _fit_record(vehicle) -> dict[str, Any] | None:
+    """The shipped skid-turn fit, if ``vehicle`` has the numbers it found."""
+    from skidsteer_env.config import load_vehicle
+    from skidsteer_env.validation.skid_calibration import defaults, recorded
+
+    record = recorded()
+    if record is None:
+        return None
+    cfg = vehicle if isinstance(vehicle, VehicleConfig) else load_vehicle(vehicle)
+    ours = defaults(cfg)
+    fitted = record["best"]["values"]
+    same = all(math.isclose(ours[k], v, rel_tol=1e-3) for k, v in fitted.items())
+    return record if same else None
