@@ -194,6 +194,16 @@ def _parser() -> argparse.ArgumentParser:
                      help="first fit the skid turn's unpublished numbers to Table 1's calibration "
                           "targets (differential evolution, ~2000 runs, 15-30 min)")  # fmt: skip
     val.add_argument("--seed", type=seed_arg, default=0, help="of the --fit search")
+    val.add_argument("--fit-params", default=None, metavar="NAME,...",
+                     help="what --fit varies (default the nine of the shipped fit; also "
+                          "end_arm_angle, middle_arm_angle, arm_length)")  # fmt: skip
+    val.add_argument(
+        "--ride-floor",
+        type=_number(0.0, 10.0, lo_open=True),
+        default=None,
+        metavar="HZ",
+        help="--fit: penalise a ride frequency under HZ (a prior)",
+    )
     val.add_argument("--out", required=True, help="output folder")
     val.add_argument("--json", action="store_true", help="print the report as JSON")
     demo = sub.add_parser("demo", help="the main job: run the standard maneuvers headless")
@@ -427,7 +437,10 @@ def _validate(args: argparse.Namespace) -> int:
 
     vehicle = load_vehicle(args.vehicle, args.overrides)  # a bad key stops before any run
     if args.fit:
-        vehicle = _fit_skid_turn(vehicle, args.out, args.seed)
+        names = _fit_names(args.fit_params)
+        if names is None:
+            return 2
+        vehicle = _fit_skid_turn(vehicle, args.out, args.seed, names, args.ride_floor)
     report = validate(args.out, vehicle, spread=args.spread)
     if args.json:
         print(json.dumps(to_jsonable(report)))
@@ -441,7 +454,22 @@ def _validate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fit_skid_turn(vehicle, out: str, seed: int):
+def _fit_names(text: str | None) -> tuple[str, ...] | None:
+    """The --fit-params names (None after printing the error for an unknown one)."""
+    from skidsteer_env.validation.skid_calibration import DEFAULT_NAMES, PARAMETERS
+
+    if text is None:
+        return DEFAULT_NAMES
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    unknown = [n for n in names if n not in PARAMETERS]
+    if unknown or not names:
+        print(f"error: --fit-params: unknown {unknown or 'empty'}; known: "
+              + ", ".join(PARAMETERS), file=sys.stderr)  # fmt: skip
+        return None
+    return names
+
+
+def _fit_skid_turn(vehicle, out: str, seed: int, names: tuple[str, ...], ride_floor):
     """Fit the skid turn (``validation.skid_calibration``), write ``OUT/skid_calibration.json``
     and return ``vehicle`` with the fitted numbers."""
     from tqdm import tqdm
@@ -455,7 +483,7 @@ def _fit_skid_turn(vehicle, out: str, seed: int):
             bar.update(1)
             bar.set_postfix(best=f"{best:.3g}", refresh=False)
 
-        result = fit(vehicle, seed=seed, progress=progress)
+        result = fit(vehicle, names, seed=seed, progress=progress, ride_floor_hz=ride_floor)
     path = write_record(result, vehicle, Path(out) / "skid_calibration.json")
     print(f"fitted: {path}")
     return with_overrides(vehicle, overrides(vehicle, result["best"].values))

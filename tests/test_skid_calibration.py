@@ -107,7 +107,9 @@ def test_spread_keeps_the_sets_the_targets_cannot_tell_apart():
 def test_shipped_fit_is_the_calibrated_vehicle(calibrated):
     record = cal.recorded()
     assert record is not None
-    assert cal.defaults(calibrated) == pytest.approx(record["best"]["values"], rel=1e-3)
+    fitted = record["best"]["values"]
+    ours = cal.defaults(calibrated)
+    assert {k: ours[k] for k in fitted} == pytest.approx(fitted, rel=1e-3)
     again = cal.evaluate(calibrated, {})
     assert again.terms["total"] == pytest.approx(record["best"]["objective"]["total"], rel=0.02)
 
@@ -129,3 +131,52 @@ def test_a_short_fit_of_the_gear_alone_moves_the_yaw_to_the_target_and_is_record
     assert record["best"]["values"] == pytest.approx(best.values)
     assert f"drive.gear_ratio={best.values['gear_ratio']:.9g}" in record["best"]["overrides"]
     assert len(record["close_sets"]) == record["spread"]["sets"] >= 1
+
+
+def test_arm_geometry_keeps_the_wheel_centres_and_a_vertical_strut(calibrated):
+    from skidsteer_env.config.vehicle import wheel_centre_design
+
+    assert not any("roadarms." in o for o in cal.overrides(calibrated, {}))  # nothing to move
+    values = {"end_arm_angle": 20.0, "middle_arm_angle": -5.0, "arm_length": 0.55}
+    cfg = with_overrides(calibrated, cal.overrides(calibrated, values))
+    assert cal.defaults(cfg) == pytest.approx(cal.defaults(calibrated) | values)
+    for w, arm in cfg.roadarms.items():
+        before = calibrated.roadarms[w]
+        assert wheel_centre_design(arm) == pytest.approx(wheel_centre_design(before), abs=1e-6)
+        assert arm.design_angle == (-5.0 if w[1] == "M" else 20.0)
+        assert arm.strut_arm_point / arm.length == pytest.approx(
+            before.strut_arm_point / before.length
+        )  # the same motion ratio
+        a = np.radians(arm.design_angle)
+        sign = 1.0 if arm.orientation == "leading" else -1.0
+        lower = np.array(arm.pivot) + arm.strut_arm_point * np.array(
+            [sign * np.cos(a), 0.0, -np.sin(a)]
+        )
+        strut = np.array(arm.strut_chassis_point) - lower
+        assert strut[:2] == pytest.approx([0.0, 0.0], abs=1e-6)  # vertical
+        assert strut[2] == pytest.approx(0.6, abs=1e-6)  # as long as before
+
+
+def test_ride_floor_penalises_a_suspension_softer_than_it(calibrated):
+    ride = cal.ride_frequencies_hz(calibrated, {})
+    # a stiffer middle strut with the same preload sags less and rides faster, as sqrt(rate)
+    four_times = {"middle_rate": 4 * cal.defaults(calibrated)["middle_rate"]}
+    stiffer = cal.ride_frequencies_hz(calibrated, four_times)
+    assert stiffer["middle"] == pytest.approx(2 * ride["middle"], rel=1e-9)
+    assert stiffer["end"] == pytest.approx(ride["end"], rel=1e-9)
+    targets = cal.calibration_targets()
+    assert "ride" not in cal.objective(_summary(), targets, 0.3, None)
+    assert cal.objective(_summary(), targets, 0.6, 0.8)["ride"] == pytest.approx(200.0)
+    assert cal.objective(_summary(), targets, 0.9, 0.8)["ride"] == 0.0
+
+
+def test_a_set_the_model_cannot_run_is_a_failed_evaluation_not_a_crash(calibrated):
+    steep = {
+        "end_arm_angle": 40.0,
+        "middle_arm_angle": 40.0,
+        "arm_length": 0.85,
+        "bump_travel": 0.45,
+    }  # fmt: skip  (an arm goes over-centre in the turn)
+    e = cal.evaluate(calibrated, steep)
+    assert e.terms["total"] == cal.FAILED and "error" in e.summary
+    assert np.isnan(e.torque_mae_nm)

@@ -18,9 +18,9 @@
 # MC_AC75's 1047 rad/s (top speed here 23.4 m/s).
 # The paper measured "a similarly designed prototype" (Sec. 3.1), not its 25 m/s design.
 # Its struts are far softer than a road vehicle's (ride 0.34 Hz middle, 0.43 Hz ends, against
-# ~1-1.5 Hz; static strut sag up to 1.3 m): with roadarms 0.7 m long and horizontal, a 14.5 deg roll needs them.
-# Shorter or steeper arms jack more and would allow stiffer struts; the fit did not vary the arm
-# geometry (noted in the issue's closing note).
+# ~1-1.5 Hz; static strut sag up to 1.3 m): a 14.5 deg roll needs them. With the arm angles and
+# length fitted too (12 numbers) the fit is no better (chi2 2.85) and the arms stay near
+# horizontal; with a ride floor of 0.8 Hz the roll is not reached (0.63 Hz, 13.6 deg at best).
 #
 # prototype.yaml's own description, for the numbers not changed here:
 # The reference prototype: a ~9 t six-wheeled, skid-steered series hybrid (paper, Sec. 2).

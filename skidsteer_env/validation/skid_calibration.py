@@ -38,8 +38,9 @@ from typing import Any
 
 import numpy as np
 
-from skidsteer_env.config import VehicleConfig, load_vehicle
+from skidsteer_env.config import VehicleConfig, load_vehicle, with_overrides
 from skidsteer_env.config.base import load_yaml
+from skidsteer_env.config.vehicle import wheel_centre_design
 from skidsteer_env.errors import SkidSteerError
 from skidsteer_env.io import asset_path, write_json
 from skidsteer_env.measured.spec import load_test
@@ -49,6 +50,7 @@ from skidsteer_env.vehicle.wheels import WHEELS
 
 DRIFT_PENALTY_FROM_M = 0.25  # m: under the 0.3 m limit, so that the optimum keeps a margin
 LOAD_MARGIN_N = 1000.0  # N: a wheel must keep this much load, not just touch
+FAILED = 1.0e6  # the objective of a set whose run fails
 DELTA_CHI2 = 4.0  # sets within this of the best are not told apart by the targets (~2 sigma)
 TARGET_TEST = "validation/skid_turn_paper"
 REFERENCE_TIRE = "truck-dry-asphalt"  # the curves whose friction level is fitted
@@ -74,7 +76,14 @@ PARAMETERS: dict[str, Parameter] = {
     "middle_rate": Parameter(20e3, 90e3, "N/m, middle struts"),
     "end_rate": Parameter(12e3, 60e3, "N/m, front and rear struts"),
     "bump_travel": Parameter(0.20, 0.45, "m, wheel travel to jounce and rebound stops"),
+    # roadarm geometry (opt-in: not in DEFAULT_NAMES); wheel centres stay, struts stay vertical
+    # and as long, attached at the same fraction of the arm (the motion ratio is unchanged)
+    "end_arm_angle": Parameter(-10.0, 40.0, "deg below horizontal, front and rear arms"),
+    "middle_arm_angle": Parameter(-10.0, 40.0, "deg below horizontal, middle arms"),
+    "arm_length": Parameter(0.45, 0.85, "m, pivot to wheel centre, every arm"),
 }
+GEOMETRY = ("end_arm_angle", "middle_arm_angle", "arm_length")
+DEFAULT_NAMES = tuple(n for n in PARAMETERS if n not in GEOMETRY)  # the shipped fit's nine
 
 
 def _design_strut_length(cfg: VehicleConfig) -> float:
@@ -128,7 +137,47 @@ def overrides(base: VehicleConfig, values: Mapping[str, float]) -> list[str]:
         ]
     for key, value in reference_friction().items():
         out.append(f"tire.force_slip.{key}={value * v['friction_scale']:.9g}")
+    here = defaults(base)
+    if any(not math.isclose(v[k], here[k], rel_tol=1e-9, abs_tol=1e-12) for k in GEOMETRY):
+        out += _arm_overrides(with_overrides(base, out[:2]), v, design)
     return out
+
+
+def _arm_overrides(laid_out: VehicleConfig, v: Mapping[str, float], design: float) -> list[str]:
+    """Every roadarm at its axle's angle and the common length, about the wheel centres of
+    ``laid_out`` (wheelbase and track applied): pivot L up and L cos(angle) along, the strut
+    vertical from the same fraction of the arm, ``design`` m long in the design position."""
+    out = []
+    for w, arm in laid_out.roadarms.items():
+        angle = v["middle_arm_angle"] if w[1] == "M" else v["end_arm_angle"]
+        a, length = math.radians(angle), v["arm_length"]
+        sign = 1.0 if arm.orientation == "leading" else -1.0
+        cx, cy, cz = wheel_centre_design(arm)
+        pivot = (cx - sign * length * math.cos(a), cy, cz + length * math.sin(a))
+        d = arm.strut_arm_point / arm.length * length
+        top = (pivot[0] + sign * d * math.cos(a), cy, pivot[2] - d * math.sin(a) + design)
+        out += [
+            f"roadarms.{w}.length={length:.9g}",
+            f"roadarms.{w}.design_angle={angle:.9g}",
+            f"roadarms.{w}.strut_arm_point={d:.9g}",
+            f"roadarms.{w}.pivot=[{pivot[0]:.9g}, {pivot[1]:.9g}, {pivot[2]:.9g}]",
+            f"roadarms.{w}.strut_chassis_point=[{top[0]:.9g}, {top[1]:.9g}, {top[2]:.9g}]",
+        ]
+    return out
+
+
+def ride_frequencies_hz(base: VehicleConfig, values: Mapping[str, float]) -> dict[str, float]:
+    """Sprung-mass ride frequency per axle group (``middle``, ``end``) of ``base`` with
+    ``values``: f = sqrt(MR g / static strut sag) / (2 pi), MR = strut point / arm length (a
+    vertical strut on the arm)."""
+    v = {**defaults(base), **values}
+    arm = base.roadarms["LF"]
+    ratio = arm.strut_arm_point / arm.length
+    preload = _mean_preload_n(base, _design_strut_length(base))
+    share = {"middle": v["middle_share"], "end": (3.0 - v["middle_share"]) / 2.0}
+    rate = {"middle": v["middle_rate"], "end": v["end_rate"]}
+    return {k: math.sqrt(ratio * 9.81 / (share[k] * preload / rate[k])) / (2.0 * math.pi)
+            for k in share}  # fmt: skip
 
 
 def reference_friction() -> dict[str, float]:
@@ -160,6 +209,9 @@ def defaults(cfg: VehicleConfig) -> dict[str, float]:
         "middle_rate": mid.rate,
         "end_rate": end.rate,
         "bump_travel": cfg.bump_stop.jounce,
+        "end_arm_angle": cfg.roadarms["LF"].design_angle,
+        "middle_arm_angle": cfg.roadarms["LM"].design_angle,
+        "arm_length": cfg.roadarms["LF"].length,
     }
 
 
@@ -179,13 +231,24 @@ def _summary_value(s: dict[str, Any], channel: str) -> float:
     return s["sides"][side]["mean_torque_nm" if "torque" in channel else "mean_speed_rad_s"]
 
 
-def objective(s: dict[str, Any], targets: list[dict[str, Any]]) -> dict[str, float]:
+def objective(
+    s: dict[str, Any],
+    targets: list[dict[str, Any]],
+    ride_hz: float | None = None,
+    ride_floor_hz: float | None = None,
+) -> dict[str, float]:
     """The objective's terms for a skid-turn summary: ``chi2`` (calibration targets), ``drift``
-    and ``lift`` penalties, and their ``total``."""
+    and ``lift`` penalties, with a ``ride_floor_hz`` the ``ride`` penalty (100 per 0.1 Hz of the
+    lowest ride frequency ``ride_hz`` below it), and their ``total``."""
     chi2 = sum(((_summary_value(s, t["channel"]) - t["value"]) / t["sigma"]) ** 2 for t in targets)
-    drift = 100.0 * max(0.0, s["drift_m"] - DRIFT_PENALTY_FROM_M) / 0.1
-    lift = sum(max(0.0, LOAD_MARGIN_N - f) / 100.0 for f in s["min_wheel_load_n"].values())
-    return {"chi2": chi2, "drift": drift, "lift": lift, "total": chi2 + drift + lift}
+    terms = {
+        "chi2": chi2,
+        "drift": 100.0 * max(0.0, s["drift_m"] - DRIFT_PENALTY_FROM_M) / 0.1,
+        "lift": sum(max(0.0, LOAD_MARGIN_N - f) / 100.0 for f in s["min_wheel_load_n"].values()),
+    }
+    if ride_floor_hz is not None and ride_hz is not None:
+        terms["ride"] = 100.0 * max(0.0, ride_floor_hz - ride_hz) / 0.1
+    return terms | {"total": sum(terms.values())}
 
 
 @dataclass
@@ -197,15 +260,26 @@ class Evaluation:
     summary: dict[str, Any] = field(repr=False)
 
 
-def evaluate(base: VehicleConfig, values: Mapping[str, float], targets=None) -> Evaluation:
+def evaluate(
+    base: VehicleConfig,
+    values: Mapping[str, float],
+    targets: list[dict[str, Any]] | None = None,
+    ride_floor_hz: float | None = None,
+) -> Evaluation:
     """Run the skid turn with ``values`` on ``base``; its objective and prediction."""
     targets = targets if targets is not None else calibration_targets()
-    s = skid_turn(ScenarioOptions(vehicle=base, overrides=overrides(base, values))).summary
+    ride = min(ride_frequencies_hz(base, values).values())
+    try:
+        s = skid_turn(ScenarioOptions(vehicle=base, overrides=overrides(base, values))).summary
+    except SkidSteerError as exc:  # a set the model cannot run (an arm over-centre, a NaN)
+        return Evaluation(dict(values), {"failed": FAILED, "total": FAILED}, {}, math.nan,
+                          {"error": str(exc)})  # fmt: skip
     paper = paper_skid_turn()["motors"]
     prediction = {w: s["motors"][w]["mean_torque_nm"] for w in WHEELS.names}
     measured = {w: paper[w]["measured"]["torque_nm"] for w in WHEELS.names}
     mae = float(np.mean([abs(prediction[w] - measured[w]) for w in WHEELS.names]))
-    return Evaluation(dict(values), objective(s, targets), prediction, mae, s)
+    terms = objective(s, targets, ride, ride_floor_hz)
+    return Evaluation(dict(values), terms, prediction, mae, s)
 
 
 def spread(evaluations: list[Evaluation]) -> dict[str, Any]:
@@ -223,14 +297,16 @@ def spread(evaluations: list[Evaluation]) -> dict[str, Any]:
 
 def fit(
     vehicle: str | VehicleConfig = "prototype-skid-calibrated",
-    names: tuple[str, ...] = tuple(PARAMETERS),
+    names: tuple[str, ...] = DEFAULT_NAMES,
     seed: int = 0,
     popsize: int = 8,
     maxiter: int = 30,
     progress: Callable[[int, float], None] | None = None,
+    ride_floor_hz: float | None = None,
 ) -> dict[str, Any]:
-    """Differential evolution over ``names`` (the others stay at ``vehicle``'s values).
-    Returns ``best`` (values, objective terms, prediction), ``spread`` and ``evaluations``."""
+    """Differential evolution over ``names`` (the others stay at ``vehicle``'s values), with
+    an optional ride-frequency floor (a prior: the objective's ``ride`` term). Returns ``best``
+    (values, objective terms, prediction), ``spread`` and ``evaluations``."""
     from scipy.optimize import differential_evolution
 
     base = vehicle if isinstance(vehicle, VehicleConfig) else load_vehicle(vehicle)
@@ -238,7 +314,7 @@ def fit(
     evaluations: list[Evaluation] = []
 
     def total(x: np.ndarray) -> float:
-        e = evaluate(base, dict(zip(names, map(float, x), strict=True)), targets)
+        e = evaluate(base, dict(zip(names, map(float, x), strict=True)), targets, ride_floor_hz)
         evaluations.append(e)
         if progress is not None:
             progress(len(evaluations), min(v.terms["total"] for v in evaluations))
@@ -253,7 +329,13 @@ def fit(
         "spread": spread(evaluations),
         "evaluations": evaluations,
         "converged": bool(result.success),
-        "settings": {"names": list(names), "seed": seed, "popsize": popsize, "maxiter": maxiter},
+        "settings": {
+            "names": list(names),
+            "seed": seed,
+            "popsize": popsize,
+            "maxiter": maxiter,
+            "ride_floor_hz": ride_floor_hz,
+        },  # fmt: skip
     }
 
 
