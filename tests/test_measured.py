@@ -20,7 +20,7 @@ from skidsteer_env.measured.compare import compare
 from skidsteer_env.measured.noise import noise_sigma
 from skidsteer_env.measured.record import merge_commands
 from skidsteer_env.measured.replay import replay
-from skidsteer_env.measured.spec import load_test
+from skidsteer_env.measured.spec import MeasuredTest, load_test
 from skidsteer_env.measured.synthetic import degrade
 from skidsteer_env.scenarios import ScenarioOptions, run_scenario, write_result
 from skidsteer_env.scenarios.base import ScenarioResult
@@ -124,6 +124,26 @@ def test_the_papers_table_becomes_a_targets_only_test():
         summary["yaw_total_deg"], abs=1.0
     )
     assert c.gap == c.target_gap > 1.0
+
+
+def test_motor_speed_commands_hold_the_motors_at_their_speed_whatever_the_gear():
+    """The paper's test commands the motors (80 rad/s): on a 20:1 and a 26:1 hub gear the motors
+    turn at the commanded speed, and on 20:1 the replay is the wheel-speed one of 4 rad/s."""
+    test = load_test(asset_path("validation", "skid_turn_paper"))
+    assert test.spec.segments[0].kind == "motor_speed"
+    for gear in (20.0, 26.0):
+        geared = {"drive.gear_ratio": gear, "drive.max_wheel_torque": 490.0 * gear}
+        rep = replay(test, overrides=geared)
+        late = rep.time > 3.0
+        for w in ("LM", "RF"):
+            assert abs(np.mean(rep.signals[f"motor_{w}_speed_rad_s"][late])) == pytest.approx(
+                80.0, rel=0.05
+            )
+    wheel_speeds = {"cmd_left_speed_rad_s": 4.0, "cmd_right_speed_rad_s": -4.0, "cmd_brake_nm": 0.0}
+    spec = test.spec.model_copy(update={"inputs": "side_speed", "commands": wheel_speeds})
+    wheel = replay(MeasuredTest(spec, test.folder, test.columns))
+    motor = replay(test)
+    assert np.array_equal(wheel.signals["yaw_deg"], motor.signals["yaw_deg"])
 
 
 def _write_test(folder: Path, spec: dict, csv_text: str | None = None) -> Path:

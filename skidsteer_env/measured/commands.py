@@ -1,9 +1,12 @@
 """The command channels of a measured test, and how they become drive commands again.
 
-Three kinds of input drive a replay (the ``inputs`` of a test): ``side_speed`` (wheel-speed
+Four kinds of input drive a replay (the ``inputs`` of a test): ``side_speed`` (wheel-speed
 targets per side at the wheel, ``cmd_left_speed_rad_s`` / ``cmd_right_speed_rad_s``, tracked
-by each wheel's speed loop), ``side_torque`` (``cmd_left_torque_nm`` / ``cmd_right_torque_nm``,
-the same torque on the three wheels of a side) and ``wheel_torque`` (``cmd_wheel_LF_torque_nm``
+by each wheel's speed loop), ``motor_speed`` (the same targets on the motor side of the hub
+gear, ``cmd_left_motor_speed_rad_s`` / ``cmd_right_motor_speed_rad_s``: what a drive logs, and
+a test that stays true for a vehicle of another gear ratio), ``side_torque``
+(``cmd_left_torque_nm`` / ``cmd_right_torque_nm``, the same torque on the three wheels of a
+side) and ``wheel_torque`` (``cmd_wheel_LF_torque_nm``
 ... ``cmd_wheel_RR_torque_nm``), each optionally with ``cmd_brake_nm`` (friction-brake
 capacity, every wheel). A test may switch kinds over time (a list of ``{kind, from_s}``).
 Commands are held between their samples (``interpolation: hold``, what a controller's output
@@ -20,10 +23,11 @@ from skidsteer_env.vehicle.wheels import WHEELS
 BRAKE = "cmd_brake_nm"
 KINDS: dict[str, tuple[str, ...]] = {
     "side_speed": ("cmd_left_speed_rad_s", "cmd_right_speed_rad_s"),
+    "motor_speed": ("cmd_left_motor_speed_rad_s", "cmd_right_motor_speed_rad_s"),
     "side_torque": ("cmd_left_torque_nm", "cmd_right_torque_nm"),
     "wheel_torque": tuple(f"cmd_wheel_{w}_torque_nm" for w in WHEELS),
 }
-COMMAND_CHANNELS = (*KINDS["side_speed"], *KINDS["side_torque"], *KINDS["wheel_torque"], BRAKE)
+COMMAND_CHANNELS = (*(name for names in KINDS.values() for name in names), BRAKE)
 # written with every bit: a replay must see the commands, and the times they change at, exactly
 EXACT_COLUMNS = ("time_s", *COMMAND_CHANNELS)
 
@@ -45,13 +49,19 @@ def encode(command: DriveCommand) -> tuple[str, dict[str, float]]:
     return "wheel_torque", values | dict(zip(KINDS["wheel_torque"], torque.tolist(), strict=True))
 
 
-def decode(kind: str, values: dict[str, float]) -> DriveCommand:
-    """The drive command of ``kind`` from its channel values (and the brake, 0 if absent)."""
+def decode(kind: str, values: dict[str, float], gear_ratio: float | None = None) -> DriveCommand:
+    """The drive command of ``kind`` from its channel values (and the brake, 0 if absent);
+    ``motor_speed`` needs the vehicle's hub ``gear_ratio`` (motor / wheel speed)."""
     brake = values.get(BRAKE, 0.0)
     brake = 0.0 if not np.isfinite(brake) else max(float(brake), 0.0)
     names = KINDS[kind]
     if kind == "side_speed":
         return DriveCommand(side_speed=(values[names[0]], values[names[1]]), brake_torque=brake)
+    if kind == "motor_speed":
+        if gear_ratio is None or not gear_ratio > 0.0:
+            raise ValueError(f"motor_speed commands need the hub gear ratio, got {gear_ratio}")
+        left, right = values[names[0]] / gear_ratio, values[names[1]] / gear_ratio
+        return DriveCommand(side_speed=(left, right), brake_torque=brake)
     if kind == "side_torque":
         torque = WHEELS.sides(values[names[0]], values[names[1]])
     else:

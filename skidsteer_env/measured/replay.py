@@ -168,7 +168,7 @@ def replay(
             values = schedule.values_at(t, kind)
             key = (kind, tuple(values.values()))
             if key != last:  # a new command object only when the command changes
-                sim.command = decode(kind, values)
+                sim.command = decode(kind, values, cfg.drive.gear_ratio)
                 last = key
             sim.advance()
             if k + 1 in record:

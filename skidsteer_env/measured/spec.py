@@ -10,7 +10,8 @@
                                     #   (and length_m: only that first stretch of it)
     initial: {x: 0, y: 0, yaw_deg: 0, speed: 0, hold_s: 0, drop_m: 0}
     settle: true                    # brakes-on settling before time 0 (or {duration_s, brake_nm})
-    inputs: side_speed              # side_speed | side_torque | wheel_torque, or a list
+    inputs: side_speed              # side_speed | motor_speed | side_torque | wheel_torque,
+                                    #   or a list
                                     #   [{kind: side_torque, from_s: 0},
                                     #    {kind: side_speed, from_s: 3}]
     interpolation: hold             # commands between samples: hold (as sent) or linear
@@ -58,7 +59,7 @@ from skidsteer_env.measured.commands import BRAKE, COMMAND_CHANNELS, KINDS
 TEST_FILE = "test.yaml"
 SIGNALS_FILE = "signals.csv"
 STATS = ("mean", "mean_abs", "max_abs", "min", "max", "change", "final")
-Kind = Literal["side_speed", "side_torque", "wheel_torque"]
+Kind = Literal["side_speed", "motor_speed", "side_torque", "wheel_torque"]
 
 
 class InputSegment(Section):

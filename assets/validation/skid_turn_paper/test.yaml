@@ -17,8 +17,10 @@ vehicle: prototype
 terrain: asphalt
 initial: {x: 0.0, y: 0.0, yaw_deg: 0.0, speed: 0.0}
 settle: {duration_s: 1.0}
-inputs: side_speed
-commands: {cmd_left_speed_rad_s: 4.0, cmd_right_speed_rad_s: -4.0, cmd_brake_nm: 0.0}
+# The drive's own commands, on the motor side: the table's speeds are motor speeds, so the test
+# stays true for a vehicle of another hub gear (4 rad/s at the wheel of the 20:1 prototype).
+inputs: motor_speed
+commands: {cmd_left_motor_speed_rad_s: 80.0, cmd_right_motor_speed_rad_s: -80.0, cmd_brake_nm: 0.0}
 duration_s: 10.0
 targets:
   - {channel: motor_left_mean_torque_nm, stat: mean_abs, window: [1.0, 10.0], value: 157.0, sigma: 10.0}
