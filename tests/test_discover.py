@@ -16,6 +16,7 @@ import yaml
 from cruise import cruise_run
 
 from skidsteer_env.cli import main
+from skidsteer_env.io import asset_path
 from skidsteer_env.measured.discover import MANEUVERS, candidates_of, discover
 from skidsteer_env.measured.selftest import TRAIN, make_test
 from skidsteer_env.measured.separate import CHANNELS
@@ -131,3 +132,15 @@ def test_a_cruise_confounds_drag_with_rolling_resistance_and_the_proposed_maneuv
     fitted = resolved.parameters["effects.rolling_resistance.coefficient"]
     assert fitted == pytest.approx(0.01, rel=0.1)
     assert np.isfinite(resolved.gap["train"]["after"])
+
+
+def test_a_targets_only_test_gets_a_report_that_links_no_missing_figure(tmp_path):
+    """The paper's Table 1 has no time series: the report says what was found and links only
+    the files it wrote."""
+    out = tmp_path / "d"
+    paper = str(asset_path("validation", "skid_turn_paper"))
+    args = ["discover", "--measured", paper, "--effects", "wheel_radius", "--out", str(out)]
+    assert main(args) == 0
+    report = (out / "report.md").read_text()
+    for link in (part.split(")")[0] for part in report.split("](")[1:]):
+        assert (out / link).is_file(), link

@@ -88,13 +88,14 @@ def write_calibration(out: Path, cal: Calibration) -> Path:
     return out
 
 
-def _residual_figure(name: str, before, after, path: Path) -> None:
-    """The normalised residuals of a test's worst channels before and after (one PNG)."""
+def _residual_figure(name: str, before, after, path: Path) -> bool:
+    """The normalised residuals of a test's worst channels before and after (one PNG); False
+    (nothing written) for a test with no time series (targets only)."""
     import matplotlib.pyplot as plt
 
     worst = sorted(before.channels.values(), key=lambda m: -m.nrmse)[:6]
     if not worst:
-        return
+        return False
     fig, axes = plt.subplots(
         len(worst), 1, figsize=(10, 1.8 * len(worst) + 0.8), sharex=True, squeeze=False
     )
@@ -109,6 +110,7 @@ def _residual_figure(name: str, before, after, path: Path) -> None:
     axes[-1, 0].set_xlabel("time (s)")
     fig.suptitle(f"{name}: gap {before.gap:.3g} -> {after.gap:.3g}")
     save_figure(fig, path)
+    return True
 
 
 def write_discovery(out: Path, found) -> Path:
@@ -159,8 +161,8 @@ def write_discovery(out: Path, found) -> Path:
             found.tests[kind], comps["before"], comps["after"], strict=True
         ):
             slug = test.name.replace(" ", "_").replace("/", "_")
-            _residual_figure(test.name, before, after, out / f"residuals_{kind}_{slug}.png")
-            lines += ["", f"![{test.name}](residuals_{kind}_{slug}.png)"]
+            if _residual_figure(test.name, before, after, out / f"residuals_{kind}_{slug}.png"):
+                lines += ["", f"![{test.name}](residuals_{kind}_{slug}.png)"]
             with atomic_path(out / f"compare_{kind}_{slug}.md") as tmp:
                 tmp.write_text(markdown(before))
     with atomic_path(out / "report.md") as tmp:
