@@ -104,6 +104,24 @@ def test_spread_keeps_the_sets_the_targets_cannot_tell_apart():
     assert s["parameters"]["wheelbase"] == {"min": 3.0, "max": 3.5}
 
 
+def test_drivers_name_the_parameter_the_prediction_depends_on_and_the_bound_it_runs_to():
+    """Errors that fall linearly with the middle share (to its upper bound) and hardly move
+    with the wheelbase: the middle share leads, with the slope times its spread as effect."""
+    rng = np.random.default_rng(3)
+    share = rng.uniform(1.3, cal.PARAMETERS["middle_share"].high, 40)
+    base = rng.uniform(3.2, 3.8, 40)
+    maes = 200.0 - 80.0 * share + 2.0 * base
+    values = [{"middle_share": m, "wheelbase": b} for m, b in zip(share, base, strict=True)]
+    d = cal.prediction_drivers(values, maes)
+    lead, other = d["parameters"]
+    assert lead["name"] == "middle_share" and d["r2"] == pytest.approx(1.0)
+    assert lead["effect_nm"] == pytest.approx(-80.0 * share.std())
+    assert lead["correlation"] < -0.99
+    assert lead["toward_bound"] == cal.PARAMETERS["middle_share"].high
+    assert other["toward_bound"] is None  # the wheelbases reach neither bound
+    assert cal.prediction_drivers(values[:4], maes[:4]) is None  # too few sets to fit
+
+
 def test_shipped_fit_is_the_calibrated_vehicle(calibrated):
     record = cal.recorded()
     assert record is not None

@@ -31,7 +31,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -283,7 +283,8 @@ def evaluate(
 
 
 def spread(evaluations: list[Evaluation]) -> dict[str, Any]:
-    """The prediction over the sets within :data:`DELTA_CHI2` of the best (by total)."""
+    """The prediction over the sets within :data:`DELTA_CHI2` of the best (by total), and what
+    it depends on across them (:func:`prediction_drivers`)."""
     close = close_sets(evaluations)
     maes = [e.torque_mae_nm for e in close]
     return {
@@ -292,7 +293,58 @@ def spread(evaluations: list[Evaluation]) -> dict[str, Any]:
         "torque_mae_nm": {"min": min(maes), "median": float(np.median(maes)), "max": max(maes)},
         "parameters": {k: {"min": min(e.values[k] for e in close),
                            "max": max(e.values[k] for e in close)} for k in close[0].values},
+        "drivers": prediction_drivers([e.values for e in close], maes),
     }  # fmt: skip
+
+
+def prediction_drivers(
+    values: Sequence[Mapping[str, float]], maes: Sequence[float]
+) -> dict[str, Any] | None:
+    """Which unpublished numbers the predicted error depends on, over sets the calibration
+    targets cannot tell apart: a least-squares fit of the error (N m) on every parameter
+    standardised over the sets. Per parameter: ``effect_nm`` (change of the error per standard
+    deviation ``std`` of the parameter, the others held), ``correlation`` (with the error alone)
+    and ``toward_bound``: the search bound the sets reach (within 2 % of the range) on the side
+    where the error falls, else None. Returns ``r2`` of the joint fit and ``parameters``, largest
+    ``|effect_nm|`` first; None with fewer sets than parameters + 3 or no spread of the error."""
+    names = list(values[0]) if values else []
+    y = np.asarray(maes, dtype=float)
+    if len(values) < len(names) + 3 or np.ptp(y) == 0.0:
+        return None
+    x = np.array([[v[n] for n in names] for v in values], dtype=float)
+    std = x.std(axis=0)
+    varied = std > 0.0
+    z = (x[:, varied] - x[:, varied].mean(axis=0)) / std[varied]
+    design = np.column_stack([z, np.ones(len(y))])
+    coef = np.linalg.lstsq(design, y, rcond=None)[0]
+    r2 = 1.0 - float(np.sum((design @ coef - y) ** 2) / np.sum((y - y.mean()) ** 2))
+    effects = dict(zip(np.array(names)[varied], coef[:-1], strict=True))
+    out = []
+    for i, n in enumerate(names):
+        if not varied[i]:
+            continue
+        effect = float(effects[n])
+        out.append({
+            "name": n,
+            "effect_nm": effect,
+            "std": float(std[i]),
+            "correlation": float(np.corrcoef(x[:, i], y)[0, 1]),
+            "toward_bound": _bound_reached(n, x[:, i], effect),
+        })  # fmt: skip
+    return {"r2": r2, "parameters": sorted(out, key=lambda d: -abs(d["effect_nm"]))}
+
+
+def _bound_reached(name: str, column: np.ndarray, effect: float) -> float | None:
+    """The bound of :data:`PARAMETERS` ``[name]`` that the sets reach where the error falls."""
+    p = PARAMETERS.get(name)
+    if p is None or effect == 0.0:
+        return None
+    margin = 0.02 * (p.high - p.low)
+    if effect < 0.0 and column.max() >= p.high - margin:
+        return p.high
+    if effect > 0.0 and column.min() <= p.low + margin:
+        return p.low
+    return None
 
 
 def fit(
@@ -385,4 +437,10 @@ def recorded(path: str | os.PathLike | None = None) -> dict[str, Any] | None:
     path = Path(path) if path is not None else asset_path(RECORD)
     if not path.is_file():
         return None
-    return json.loads(path.read_text())
+    record = json.loads(path.read_text())
+    if "drivers" not in record["spread"]:  # written before the spread named its drivers
+        close = record["close_sets"]
+        record["spread"]["drivers"] = prediction_drivers(
+            [c["values"] for c in close], [c["torque_mae_nm"] for c in close]
+        )
+    return record

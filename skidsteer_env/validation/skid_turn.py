@@ -145,7 +145,7 @@ def skid_turn_validation(
             f"the calibration targets leave the torque split between the motors of a side open: "
             f"over the {fitted['spread']['sets']} parameter sets of the fit within a chi2 of "
             f"{fitted['spread']['delta_chi2']:g} of the best, the predicted error spans "
-            f"{lo:.0f}-{hi:.0f} N m"
+            f"{lo:.0f}-{hi:.0f} N m" + _leading_driver(fitted["spread"].get("drivers"))
         )
     out = {
         "yaw_total_deg": s["yaw_total_deg"],
@@ -167,6 +167,24 @@ def skid_turn_validation(
         out["calibration"] = {"objective": fitted["best"]["objective"],
                               "prediction_spread": fitted["spread"]}  # fmt: skip
     return out
+
+
+def _leading_driver(drivers: dict[str, Any] | None) -> str:
+    """``why``'s clause on the parameter the predicted error depends on most, '' if none."""
+    if not drivers:
+        return ""
+    from skidsteer_env.validation.skid_calibration import PARAMETERS
+
+    d = drivers["parameters"][0]
+    side = "falls" if d["effect_nm"] < 0.0 else "grows"
+    text = (
+        f", set mostly by {d['name']} ({PARAMETERS[d['name']].why}): the error {side} "
+        f"{abs(d['effect_nm']):.1f} N m per {d['std']:.3g} more of it (correlation "
+        f"{d['correlation']:+.2f}, {drivers['r2']:.0%} of the spread linear in the parameters)"
+    )
+    if d["toward_bound"] is not None:
+        text += f", on up to the search bound {d['toward_bound']:g}"
+    return text + "; a measurement of it would pin the prediction"
 
 
 def _fit_record(vehicle) -> dict[str, Any] | None:
