@@ -140,7 +140,9 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="do not add the navigator (no composite score then)",
     )
-    bench.add_argument("--out", default="runs/bench")
+    bench.add_argument("--out", default="runs/bench",
+                       help="output folder; finished episodes are kept in OUT/episodes and a "
+                       "rerun with the same OUT resumes")  # fmt: skip
     bench.add_argument("--json", action="store_true", help="print the scores as JSON")
     courses = sub.add_parser("courses", help="the course library")
     courses.add_argument("--json", action="store_true")
@@ -601,7 +603,8 @@ def _bench(args: argparse.Namespace) -> int:
     from skidsteer_env.bench.output import markdown, write_bench
 
     settings = _bench_settings(args)
-    results = bench(settings, args.jobs, progress=True, command_line=_command_line())
+    results = bench(settings, args.jobs, progress=True, command_line=_command_line(),
+                    out_dir=args.out)  # fmt: skip
     out = write_bench(results, args.out)
     if args.json:
         from skidsteer_env.io import to_jsonable

@@ -21,11 +21,14 @@ Writes (``output.write_bench``): ``bench.json`` (everything, with the package ve
 line and settings), ``bench.csv`` (one row per episode), ``summary.csv`` (policy x course x
 metric with intervals), ``comparison.csv``, ``weakness.csv``, ``segments.csv``, ``bench.md``
 and the figures ``metrics.png``, ``outcomes.png``, ``weakness.png``; a progress bar (metres
-driven) goes to stderr.
+driven) goes to stderr. ``episodes/`` holds one file per finished episode as it ends
+(``store``): a benchmark stopped part way and run again with the same output folder drives only
+the episodes it had not finished.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,6 +44,7 @@ from skidsteer_env.bench.protocol import (
     tasks,
 )
 from skidsteer_env.bench.runner import run_all
+from skidsteer_env.bench.store import EpisodeStore
 from skidsteer_env.courses import COURSE_IDS
 
 __all__ = [
@@ -92,12 +96,15 @@ def _records(table: pd.DataFrame) -> list[dict[str, Any]]:
 
 def bench(
     settings: Settings, jobs: int = 1, progress: bool = False,
-    command_line: list[str] | None = None,
+    command_line: list[str] | None = None, out_dir: str | os.PathLike | None = None,
 ) -> BenchResult:  # fmt: skip
-    """Run the protocol and analyse it (``progress``: a bar on stderr)."""
+    """Run the protocol and analyse it (``progress``: a bar on stderr). With ``out_dir``, each
+    finished episode is kept in ``out_dir/episodes`` and episodes already there are not run
+    again (:mod:`skidsteer_env.bench.store`): a stopped benchmark resumes."""
     from skidsteer_env.scenarios.base import run_metadata
 
-    results = run_all(settings, tasks(settings), jobs, progress)
+    store = EpisodeStore(out_dir, settings) if out_dir is not None else None
+    results = run_all(settings, tasks(settings), jobs, progress, store)
     episodes = analysis.add_composite(pd.DataFrame([r["row"] for r in results]))
     segments = pd.DataFrame([
         {"policy": r["row"]["policy"], "course": r["row"]["course"],

@@ -1,0 +1,86 @@
+"""Finished benchmark episodes on disk, so that a benchmark stopped part way resumes.
+
+A whole-course benchmark runs for hours; a killed process, a closed session or a machine restart
+should cost the episode under way, not the ones before it. Each finished episode is written to
+``OUT/episodes/<key>.json`` (atomically: a kill leaves whole files only) and a later
+``skidsteer bench`` with the same ``--out`` reads it back instead of driving it again.
+
+The key is a SHA-256 over everything that decides the episode's numbers: the course, the
+episode's index and seed, the distance driven, the protocol's conditions (randomisation, start
+perturbation, observation noise), the segment length, the package version and the policy's
+files (a saved model's zip, with the ``config.yaml`` and ``vecnormalize.pkl`` that
+:class:`agents.SB3Policy` reads beside it, by content, not by path: a retrained model at the same
+path is a new policy). The simulator's code is not in it beyond the package version: after
+changing the model, start a fresh ``--out``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from skidsteer_env.bench.protocol import REFERENCE, Settings, Task
+from skidsteer_env.io import write_json
+
+POLICY_FILES = ("config.yaml", "vecnormalize.pkl")  # read beside a model (agents.SB3Policy)
+
+
+class EpisodeStore:
+    """The finished episodes under ``out_dir/episodes`` of one benchmark's ``settings``."""
+
+    def __init__(self, out_dir: str | os.PathLike, settings: Settings) -> None:
+        self.folder = Path(out_dir) / "episodes"
+        self.settings = settings
+
+    def key(self, task: Task) -> str:
+        """The file stem of ``task``'s episode (hex SHA-256 of what decides its numbers)."""
+        from skidsteer_env import __version__
+
+        s = self.settings
+        what = {
+            "policy": policy_digest(task.policy),
+            "task": {k: v for k, v in asdict(task).items() if k != "policy"},
+            "max_distance": s.max_distance,
+            "conditions": s.env_options(),
+            "segment_m": s.segment_m,
+            "package_version": __version__,
+        }
+        return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()
+
+    def load(self, task: Task) -> dict[str, Any] | None:
+        """``task``'s stored result (``run_task``'s dict, ``policy`` as named now), or None."""
+        path = self.folder / f"{self.key(task)}.json"
+        try:
+            result = json.loads(path.read_text())
+        except (OSError, ValueError):  # absent, or not a whole file: drive it again
+            return None
+        result["row"]["policy"] = task.policy
+        return result
+
+    def save(self, task: Task, result: dict[str, Any]) -> None:
+        """Write ``task``'s result (atomically)."""
+        write_json(self.folder / f"{self.key(task)}.json", result)
+
+
+def policy_digest(policy: str) -> str:
+    """``navigator``, or the SHA-256 of a saved model's zip and the files read beside it."""
+    if policy == REFERENCE:
+        return REFERENCE
+    path = Path(policy).resolve()
+    parts = [path] + [path.with_name(n) for n in POLICY_FILES]
+    return _digest(tuple((str(p), p.stat().st_mtime_ns) for p in parts if p.is_file()))
+
+
+@lru_cache(maxsize=16)
+def _digest(files: tuple[tuple[str, int], ...]) -> str:
+    """SHA-256 over the named files' contents (cached by path and modification time)."""
+    h = hashlib.sha256()
+    for name, _ in files:
+        h.update(Path(name).name.encode())
+        h.update(Path(name).read_bytes())
+    return h.hexdigest()

@@ -1,0 +1,70 @@
+"""A benchmark stopped part way resumes from its output folder: finished episodes are read back
+(not driven again) and give the tables an uninterrupted run gives; an episode whose conditions
+or policy files differ, or whose file is not whole, is driven again."""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import replace
+from pathlib import Path
+
+import pandas as pd
+
+from skidsteer_env.bench import Settings, bench, runner
+from skidsteer_env.bench.protocol import tasks
+from skidsteer_env.bench.store import EpisodeStore, policy_digest
+
+RESIDUAL = Path(__file__).parents[1] / "assets/policies/ppo_residual"
+
+
+def _counting(monkeypatch) -> list:
+    driven: list = []
+    real = runner.run_task
+
+    def run_task(task, settings, report=None):
+        driven.append((task.policy, task.course, task.episode))
+        return real(task, settings, report)
+
+    monkeypatch.setattr(runner, "run_task", run_task)
+    return driven
+
+
+def test_a_stopped_benchmark_resumes_with_the_results_of_an_uninterrupted_one(
+    tmp_path, monkeypatch
+):
+    full = Settings(("navigator",), ("flat",), episodes=3, max_distance=20.0, seed=2)
+    uninterrupted = bench(full)
+    driven = _counting(monkeypatch)
+    bench(replace(full, episodes=2), out_dir=tmp_path)  # stopped after two episodes
+    assert len(driven) == 2 and len(list((tmp_path / "episodes").glob("*.json"))) == 2
+    driven.clear()
+    resumed = bench(full, out_dir=tmp_path)
+    assert driven == [("navigator", "flat", 2)]  # only the episode not finished
+    pd.testing.assert_frame_equal(resumed.episodes, uninterrupted.episodes)
+    pd.testing.assert_frame_equal(resumed.summary, uninterrupted.summary)
+    pd.testing.assert_frame_equal(resumed.segments, uninterrupted.segments)
+
+
+def test_other_conditions_or_a_broken_file_are_driven_again(tmp_path, monkeypatch):
+    settings = Settings(("navigator",), ("flat",), episodes=1, max_distance=20.0, seed=2)
+    bench(settings, out_dir=tmp_path)
+    driven = _counting(monkeypatch)
+    bench(replace(settings, max_distance=25.0), out_dir=tmp_path)
+    bench(replace(settings, observation_noise=0.01), out_dir=tmp_path)
+    assert len(driven) == 2
+    store = EpisodeStore(tmp_path, settings)
+    path = store.folder / f"{store.key(tasks(settings)[0])}.json"
+    path.write_text(path.read_text()[:100])  # a file cut short
+    bench(settings, out_dir=tmp_path)
+    assert len(driven) == 3
+
+
+def test_a_policy_is_known_by_its_files_not_its_path(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    for folder in (a, b):
+        shutil.copytree(RESIDUAL, folder)
+    assert policy_digest(str(a / "model.zip")) == policy_digest(str(b / "model.zip"))
+    with (b / "config.yaml").open("a") as f:
+        f.write("\n# retrained\n")
+    assert policy_digest(str(a / "model.zip")) != policy_digest(str(b / "model.zip"))
+    assert policy_digest("navigator") == "navigator"
