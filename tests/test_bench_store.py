@@ -54,9 +54,12 @@ def test_other_conditions_or_a_broken_file_are_driven_again(tmp_path, monkeypatc
     assert len(driven) == 2
     store = EpisodeStore(tmp_path, settings)
     path = store.folder / f"{store.key(tasks(settings)[0])}.json"
-    path.write_text(path.read_text()[:100])  # a file cut short
+    whole = path.read_text()
+    path.write_text(whole[:100])  # a file cut short
     bench(settings, out_dir=tmp_path)
-    assert len(driven) == 3
+    path.write_text('{"rows": []}')  # a whole file, but not an episode
+    bench(settings, out_dir=tmp_path)
+    assert len(driven) == 4
 
 
 def test_a_policy_is_known_by_its_files_not_its_path(tmp_path):

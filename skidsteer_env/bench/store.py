@@ -57,9 +57,10 @@ class EpisodeStore:
         path = self.folder / f"{self.key(task)}.json"
         try:
             result = json.loads(path.read_text())
-        except (OSError, ValueError):  # absent, or not a whole file: drive it again
+            result["row"]["policy"] = task.policy
+            result["segments"] = list(result["segments"])
+        except (OSError, ValueError, KeyError, TypeError):  # absent, cut short or not ours
             return None
-        result["row"]["policy"] = task.policy
         return result
 
     def save(self, task: Task, result: dict[str, Any]) -> None:
