@@ -15,7 +15,9 @@ Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnorm
 the difficulty rose), checkpoints and TensorBoard logs (when tensorboard is installed), and
 lists what it wrote. A progress bar (tqdm) goes to stderr. Environments run in
 ``CheckedSubprocVecEnv`` workers: a worker's failure names the environment and the cause.
-``--resume CHECKPOINT.zip`` continues a run.
+``--resume CHECKPOINT.zip`` continues a run to ``--total-timesteps`` in all, with the
+checkpoint's normalisation statistics, its curriculum level (``curriculum.json``) and its
+evaluation history (``evaluations.npz``: ``best_model.zip`` is replaced only by a better one).
 """
 
 from __future__ import annotations
@@ -47,11 +49,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
     p.add_argument("--config", default=None, help="YAML settings (default agents/<algo>.yaml)")
     p.add_argument("--course", default=None, help="training course (default: the config's)")
-    p.add_argument("--total-timesteps", type=count_arg, default=1_000_000)
+    p.add_argument("--total-timesteps", type=count_arg, default=1_000_000,
+                   help="environment steps of the run (with --resume: in all, the "
+                   "checkpoint's included)")  # fmt: skip
     p.add_argument("--n-envs", type=count_arg, default=2)
     p.add_argument("--seed", type=seed_arg, default=0)
     p.add_argument("--out", default=None, help="output folder (default runs/<algo>)")
-    p.add_argument("--resume", default=None, help="checkpoint .zip to continue from")
+    p.add_argument(
+        "--resume",
+        default=None,
+        help="checkpoint .zip to continue from (same --out and --total-timesteps)",
+    )
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--no-progress", action="store_true")
     return p.parse_args(argv)
@@ -128,6 +136,57 @@ def _progress_callback(total: int):
     return Progress()
 
 
+def resume_stats(checkpoint: Path) -> Path:
+    """The VecNormalize statistics of ``checkpoint``: those CheckpointCallback saved with it
+    (``rl_model_vecnormalize_<N>_steps.pkl`` for ``rl_model_<N>_steps.zip``), else a
+    ``vecnormalize.pkl`` beside it."""
+    own = checkpoint.with_name(
+        checkpoint.name.replace("rl_model_", "rl_model_vecnormalize_", 1)
+    ).with_suffix(".pkl")
+    return own if own.is_file() else checkpoint.with_name("vecnormalize.pkl")
+
+
+def _check_resume(checkpoint: Path, normalize: bool, total: int) -> None:
+    """A clear error for a checkpoint that is missing, not an SB3 model, already at ``total``
+    steps or without its normalisation statistics (a run resumed with fresh statistics would
+    see its observations rescaled)."""
+    import zipfile
+
+    if not checkpoint.is_file():
+        raise SkidSteerError(f"--resume: no checkpoint {checkpoint}")
+    try:
+        with zipfile.ZipFile(checkpoint) as z:
+            done = int(json.loads(z.read("data"))["num_timesteps"])
+    except (zipfile.BadZipFile, KeyError, ValueError, TypeError):
+        raise SkidSteerError(f"--resume: {checkpoint} is not a saved SB3 model") from None
+    if done >= total:
+        raise SkidSteerError(
+            f"--resume: {checkpoint} has {done} steps, --total-timesteps {total} are done"
+        )
+    if normalize and not resume_stats(checkpoint).is_file():
+        raise SkidSteerError(
+            f"--resume: no normalisation statistics for {checkpoint} (looked for "
+            f"{resume_stats(checkpoint).name} and rl_model_vecnormalize_<N>_steps.pkl beside it)"
+        )
+
+
+def restore_evaluations(callback: Any, path: Path) -> None:
+    """Give a resumed run's EvalCallback the evaluations before the stop (``evaluations.npz``),
+    so that it keeps their history and replaces ``best_model.zip`` only with a better one."""
+    if not path.is_file():
+        return
+    import numpy as np
+
+    with np.load(path) as data:
+        callback.evaluations_timesteps = [int(t) for t in data["timesteps"]]
+        callback.evaluations_results = [list(r) for r in data["results"]]
+        callback.evaluations_length = [list(n) for n in data["ep_lengths"]]
+        if "successes" in data:
+            callback.evaluations_successes = [list(x) for x in data["successes"]]
+    if callback.evaluations_results:
+        callback.best_mean_reward = max(float(np.mean(r)) for r in callback.evaluations_results)
+
+
 def written(out: Path) -> list[str]:
     """The files in ``out`` (checkpoints and TensorBoard logs summarised by folder; folders a
     callback made but wrote nothing into are left out)."""
@@ -150,6 +209,8 @@ def main(argv: list[str] | None = None) -> int:
         eval_kwargs = _eval_kwargs(cfg)
         CourseFollowingConfig.from_kwargs(eval_kwargs)
         curriculum = _curriculum(cfg)
+        if args.resume:
+            _check_resume(Path(args.resume), cfg["normalize"], args.total_timesteps)
     except (SkidSteerError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -178,9 +239,8 @@ def main(argv: list[str] | None = None) -> int:
         venv = DummyVecEnv(makers)
     eval_env = DummyVecEnv([make_env(eval_kwargs, args.seed + 99, 0)])
     if cfg["normalize"]:
-        stats = Path(args.resume).with_name("vecnormalize.pkl") if args.resume else None
-        if stats is not None and stats.is_file():
-            venv = VecNormalize.load(str(stats), venv)
+        if args.resume:
+            venv = VecNormalize.load(str(resume_stats(Path(args.resume))), venv)
         else:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
@@ -193,9 +253,15 @@ def main(argv: list[str] | None = None) -> int:
                 eval_env.obs_rms = venv.obs_rms
             return super()._on_step()
 
+    evaluation = SyncNorm(eval_env, best_model_save_path=str(out), log_path=str(out),
+                          eval_freq=every, n_eval_episodes=cfg["eval_episodes"],
+                          deterministic=True)  # fmt: skip
+    steps = args.total_timesteps
+    if args.resume:
+        steps = args.total_timesteps - model.num_timesteps
+        restore_evaluations(evaluation, out / "evaluations.npz")
     callbacks = [
-        SyncNorm(eval_env, best_model_save_path=str(out), log_path=str(out), eval_freq=every,
-                 n_eval_episodes=cfg["eval_episodes"], deterministic=True),
+        evaluation,
         CheckpointCallback(max(1, cfg["checkpoint_freq"] // args.n_envs), str(out / "checkpoints"),
                            save_vecnormalize=cfg["normalize"]),
     ]  # fmt: skip
@@ -206,12 +272,12 @@ def main(argv: list[str] | None = None) -> int:
         start = model.num_timesteps if args.resume else 0
         record = out / "curriculum.json"
         resumed = json.loads(record.read_text()) if args.resume and record.is_file() else None
-        schedule = curriculum_callback(curriculum, args.total_timesteps + start, start,
-                                       record=record, resume=resumed)  # fmt: skip
+        schedule = curriculum_callback(curriculum, args.total_timesteps, start, record=record,
+                                       resume=resumed)  # fmt: skip
         callbacks.append(schedule)
     if not args.no_progress:
-        callbacks.append(_progress_callback(args.total_timesteps))
-    model.learn(args.total_timesteps, callback=callbacks, progress_bar=False,
+        callbacks.append(_progress_callback(steps))
+    model.learn(steps, callback=callbacks, progress_bar=False,
                 reset_num_timesteps=args.resume is None)  # fmt: skip
     model.save(out / "final_model.zip")
     if schedule is not None:

@@ -100,3 +100,64 @@ def test_train_refuses_a_curriculum_on_a_fixed_course(tmp_path, capsys):
     assert train.main(args) == 2
     assert "curriculum" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_resumed_run_reaches_its_total_and_keeps_its_evaluations(tmp_path):
+    """Stopped at 128 of 256 steps and resumed from the checkpoint: the run ends at 256 steps
+    in all (not 128 more than asked), with the statistics saved beside the checkpoint and the
+    evaluations from before the stop."""
+    import numpy as np
+
+    import train
+
+    common = ["--algo", "ppo", "--config", str(train.AGENTS / "ppo_pure.yaml"), "--n-envs", "1",
+              "--out", str(tmp_path), "--no-progress", "--set", "n_steps=64",
+              "--set", "batch_size=32", "--set", "eval_freq=64", "--set", "eval_episodes=1",
+              "--set", "eval_max_distance=15.0", "--set", "checkpoint_freq=128",
+              "--set", "env.random_length=60.0"]  # fmt: skip
+    assert train.main(common + ["--total-timesteps", "128"]) == 0
+    checkpoint = tmp_path / "checkpoints" / "rl_model_128_steps.zip"
+    before = np.load(tmp_path / "evaluations.npz")["timesteps"].tolist()
+    assert before == [64, 128] and train.resume_stats(checkpoint).name.endswith("_128_steps.pkl")
+    assert train.main(common + ["--total-timesteps", "256", "--resume", str(checkpoint)]) == 0
+    from stable_baselines3 import PPO
+
+    assert PPO.load(tmp_path / "final_model.zip").num_timesteps == 256
+    evaluations = np.load(tmp_path / "evaluations.npz")
+    assert evaluations["timesteps"].tolist() == [64, 128, 192, 256]
+
+
+def test_a_resume_that_cannot_continue_is_refused_before_anything_is_written(tmp_path, capsys):
+    import zipfile
+
+    import train
+
+    checkpoint = tmp_path / "rl_model_100_steps.zip"
+    args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--resume", str(checkpoint),
+            "--out", str(tmp_path / "o"), "--total-timesteps", "1000"]  # fmt: skip
+    checkpoint.write_bytes(b"not a zip")
+    assert train.main(args) == 2 and "not a saved SB3 model" in capsys.readouterr().err
+    with zipfile.ZipFile(checkpoint, "w") as z:
+        z.writestr("data", json.dumps({"num_timesteps": 100}))
+    assert train.main(args) == 2 and "normalisation statistics" in capsys.readouterr().err
+    (tmp_path / "rl_model_vecnormalize_100_steps.pkl").write_bytes(b"")
+    assert train.main(args[:-1] + ["100"]) == 2
+    assert "has 100 steps, --total-timesteps 100 are done" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_resumed_evaluation_replaces_the_best_model_only_with_a_better_one(tmp_path):
+    import numpy as np
+
+    import train
+
+    path = tmp_path / "evaluations.npz"
+    np.savez(path, timesteps=[10, 20], results=[[5.0, 7.0], [1.0, 2.0]], ep_lengths=[[3, 3]] * 2)
+
+    class Callback:
+        best_mean_reward = -np.inf
+
+    cb = Callback()
+    train.restore_evaluations(cb, path)
+    assert cb.best_mean_reward == 6.0  # the mean of the best evaluation, not the last
+    assert cb.evaluations_timesteps == [10, 20] and cb.evaluations_results[1] == [1.0, 2.0]
