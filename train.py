@@ -10,10 +10,11 @@ KEY=VALUE`` (dotted, e.g. ``--set env.control_rate=20``) and the flags; the envi
 are checked before anything is written. Training courses are procedural (``course: random``);
 evaluation runs on a held-out military course. A ``curriculum`` section raises the procedural
 courses' difficulty as training goes (``agents/curriculum.py``; ``agents/ppo_pure.yaml``).
-Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnormalize.pkl``,
-``best_model.zip`` (once an evaluation has run), ``curriculum.json`` (with a curriculum: where
-the difficulty rose), checkpoints and TensorBoard logs (when tensorboard is installed), and
-lists what it wrote. A progress bar (tqdm) goes to stderr. Environments run in
+Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnormalize.pkl``
+(its normalisation statistics), ``best_model.zip`` and ``best_model_vecnormalize.pkl`` (once an
+evaluation has run; the statistics it was evaluated with), ``curriculum.json`` (with a
+curriculum: where the difficulty rose), checkpoints and TensorBoard logs (when tensorboard is
+installed), and lists what it wrote. A progress bar (tqdm) goes to stderr. Environments run in
 ``CheckedSubprocVecEnv`` workers: a worker's failure names the environment and the cause.
 ``--resume CHECKPOINT.zip`` continues a run to ``--total-timesteps`` in all, with the
 checkpoint's normalisation statistics, its curriculum level (``curriculum.json``) and its
@@ -31,10 +32,11 @@ from typing import Any
 
 import yaml
 
+from agents.policies import normalisation_stats
 from skidsteer_env.cli import count_arg, seed_arg
 from skidsteer_env.config.base import apply_overrides, load_yaml
 from skidsteer_env.errors import SkidSteerError
-from skidsteer_env.io import write_json
+from skidsteer_env.io import atomic_path, write_json
 
 AGENTS = Path(__file__).resolve().parent / "agents"
 INSTALL_HINT = (
@@ -136,16 +138,6 @@ def _progress_callback(total: int):
     return Progress()
 
 
-def resume_stats(checkpoint: Path) -> Path:
-    """The VecNormalize statistics of ``checkpoint``: those CheckpointCallback saved with it
-    (``rl_model_vecnormalize_<N>_steps.pkl`` for ``rl_model_<N>_steps.zip``), else a
-    ``vecnormalize.pkl`` beside it."""
-    own = checkpoint.with_name(
-        checkpoint.name.replace("rl_model_", "rl_model_vecnormalize_", 1)
-    ).with_suffix(".pkl")
-    return own if own.is_file() else checkpoint.with_name("vecnormalize.pkl")
-
-
 def _check_resume(checkpoint: Path, normalize: bool, total: int) -> None:
     """A clear error for a checkpoint that is missing, not an SB3 model, already at ``total``
     steps or without its normalisation statistics (a run resumed with fresh statistics would
@@ -163,10 +155,11 @@ def _check_resume(checkpoint: Path, normalize: bool, total: int) -> None:
         raise SkidSteerError(
             f"--resume: {checkpoint} has {done} steps, --total-timesteps {total} are done"
         )
-    if normalize and not resume_stats(checkpoint).is_file():
+    if normalize and not normalisation_stats(checkpoint).is_file():
         raise SkidSteerError(
-            f"--resume: no normalisation statistics for {checkpoint} (looked for "
-            f"{resume_stats(checkpoint).name} and rl_model_vecnormalize_<N>_steps.pkl beside it)"
+            f"--resume: no normalisation statistics for {checkpoint} (no "
+            f"{checkpoint.stem}_vecnormalize.pkl, rl_model_vecnormalize_<N>_steps.pkl or "
+            "vecnormalize.pkl beside it)"
         )
 
 
@@ -219,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "config.yaml").write_text(yaml.safe_dump(cfg | {"command": sys.argv}, sort_keys=False))
 
     import torch
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
     # A small MLP on the CPU gains nothing from intra-op threads, and they contend with the
     # environment workers for the cores: with 2 threads the policy's forward pass took half of
@@ -240,7 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     eval_env = DummyVecEnv([make_env(eval_kwargs, args.seed + 99, 0)])
     if cfg["normalize"]:
         if args.resume:
-            venv = VecNormalize.load(str(resume_stats(Path(args.resume))), venv)
+            venv = VecNormalize.load(str(normalisation_stats(Path(args.resume))), venv)
         else:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
@@ -253,9 +246,18 @@ def main(argv: list[str] | None = None) -> int:
                 eval_env.obs_rms = venv.obs_rms
             return super()._on_step()
 
+    class SaveBestStats(BaseCallback):
+        """The statistics the new best model was evaluated with, beside it."""
+
+        def _on_step(self) -> bool:
+            with atomic_path(out / "best_model_vecnormalize.pkl") as tmp:
+                venv.save(str(tmp))
+            return True
+
+    on_best = SaveBestStats() if cfg["normalize"] else None
     evaluation = SyncNorm(eval_env, best_model_save_path=str(out), log_path=str(out),
                           eval_freq=every, n_eval_episodes=cfg["eval_episodes"],
-                          deterministic=True)  # fmt: skip
+                          deterministic=True, callback_on_new_best=on_best)  # fmt: skip
     steps = args.total_timesteps
     if args.resume:
         steps = args.total_timesteps - model.num_timesteps

@@ -53,8 +53,27 @@ class NavigatorPolicy:
         return np.clip(action, -1.0, 1.0).astype(np.float32), state
 
 
+def normalisation_stats(model: str | os.PathLike) -> Path:
+    """The VecNormalize statistics that belong to a saved model (the file may not exist):
+    ``<stem>_vecnormalize.pkl`` (``best_model_vecnormalize.pkl``, saved by ``train.py`` with
+    each new best), stable-baselines3's checkpoint pair (``rl_model_vecnormalize_<N>_steps.pkl``
+    for ``rl_model_<N>_steps.zip``), else ``vecnormalize.pkl`` beside it (the statistics at
+    the end of training, which belong to ``final_model.zip``). Observations normalised with
+    another moment's statistics are rescaled: the policy would see another input."""
+    path = Path(model)
+    own = path.with_name(f"{path.stem}_vecnormalize.pkl")
+    if own.is_file():
+        return own
+    if path.stem.startswith("rl_model_") and path.stem.endswith("_steps"):
+        pair = path.with_name(path.stem.replace("rl_model_", "rl_model_vecnormalize_", 1) + ".pkl")
+        if pair.is_file():
+            return pair
+    return path.with_name("vecnormalize.pkl")
+
+
 class SB3Policy:
-    """A saved stable-baselines3 model (with its VecNormalize statistics if saved beside it).
+    """A saved stable-baselines3 model (with its VecNormalize statistics if saved beside it:
+    :func:`normalisation_stats`).
 
     ``env_kwargs``: the environment options the model was trained with that change what its
     observations and actions mean (action type, residual scale, control rate, observation
@@ -89,7 +108,7 @@ class SB3Policy:
             env = load_yaml(config).get("env", {})
             self.env_kwargs = {k: env[k] for k in self.ENV_KEYS if k in env}
         self.obs_rms = None
-        stats = path.with_name("vecnormalize.pkl")
+        stats = normalisation_stats(path)
         if stats.is_file():
             import pickle
 

@@ -118,7 +118,10 @@ def test_a_resumed_run_reaches_its_total_and_keeps_its_evaluations(tmp_path):
     assert train.main(common + ["--total-timesteps", "128"]) == 0
     checkpoint = tmp_path / "checkpoints" / "rl_model_128_steps.zip"
     before = np.load(tmp_path / "evaluations.npz")["timesteps"].tolist()
-    assert before == [64, 128] and train.resume_stats(checkpoint).name.endswith("_128_steps.pkl")
+    assert before == [64, 128]
+    assert train.normalisation_stats(checkpoint).name == "rl_model_vecnormalize_128_steps.pkl"
+    best = tmp_path / "best_model.zip"
+    assert train.normalisation_stats(best).name == "best_model_vecnormalize.pkl"
     assert train.main(common + ["--total-timesteps", "256", "--resume", str(checkpoint)]) == 0
     from stable_baselines3 import PPO
 
@@ -161,3 +164,17 @@ def test_a_resumed_evaluation_replaces_the_best_model_only_with_a_better_one(tmp
     train.restore_evaluations(cb, path)
     assert cb.best_mean_reward == 6.0  # the mean of the best evaluation, not the last
     assert cb.evaluations_timesteps == [10, 20] and cb.evaluations_results[1] == [1.0, 2.0]
+
+
+def test_a_model_is_loaded_with_the_statistics_it_was_evaluated_with(tmp_path):
+    """best_model.zip with its own statistics, a checkpoint with its pair, final_model.zip with
+    vecnormalize.pkl: a policy loaded from any of them normalises as it did in training."""
+    from agents.policies import normalisation_stats
+
+    for name in ("vecnormalize.pkl", "best_model_vecnormalize.pkl",
+                 "rl_model_vecnormalize_300_steps.pkl"):  # fmt: skip
+        (tmp_path / name).write_bytes(b"")
+    assert normalisation_stats(tmp_path / "best_model.zip").name == "best_model_vecnormalize.pkl"
+    assert normalisation_stats(tmp_path / "rl_model_300_steps.zip").name.endswith("_300_steps.pkl")
+    assert normalisation_stats(tmp_path / "final_model.zip").name == "vecnormalize.pkl"
+    assert normalisation_stats(tmp_path / "rl_model_400_steps.zip").name == "vecnormalize.pkl"

@@ -8,7 +8,7 @@ should cost the episode under way, not the ones before it. Each finished episode
 The key is a SHA-256 over everything that decides the episode's numbers: the course, the
 episode's index and seed, the distance driven, the protocol's conditions (randomisation, start
 perturbation, observation noise), the segment length, the package version and the policy's
-files (a saved model's zip, with the ``config.yaml`` and ``vecnormalize.pkl`` that
+files (a saved model's zip, with the ``config.yaml`` and normalisation statistics that
 :class:`agents.SB3Policy` reads beside it, by content, not by path: a retrained model at the same
 path is a new policy). The simulator's code is not in it beyond the package version: after
 changing the model, start a fresh ``--out``.
@@ -26,8 +26,6 @@ from typing import Any
 
 from skidsteer_env.bench.protocol import REFERENCE, Settings, Task
 from skidsteer_env.io import write_json
-
-POLICY_FILES = ("config.yaml", "vecnormalize.pkl")  # read beside a model (agents.SB3Policy)
 
 
 class EpisodeStore:
@@ -72,8 +70,10 @@ def policy_digest(policy: str) -> str:
     """``navigator``, or the SHA-256 of a saved model's zip and the files read beside it."""
     if policy == REFERENCE:
         return REFERENCE
+    from agents.policies import normalisation_stats
+
     path = Path(policy).resolve()
-    parts = [path] + [path.with_name(n) for n in POLICY_FILES]
+    parts = [path, path.with_name("config.yaml"), normalisation_stats(path)]
     return _digest(tuple((str(p), p.stat().st_mtime_ns) for p in parts if p.is_file()))
 
 
