@@ -216,6 +216,30 @@ def test_progress_reward_is_capped_at_the_speed_target():
     assert max(progress) == pytest.approx(1.0) and min(progress[-10:]) == pytest.approx(1.0)
 
 
+def test_overspeed_costs_in_proportion_to_the_excess_and_nothing_at_the_target():
+    """With the overspeed weight on, full throttle past a 3 m/s target costs w (v - 3) / 3 per
+    step (v the speed gained along the path); under the target the term is zero."""
+    env = gym.make(ENV_ID, course="flat", target_speed=3.0, max_distance=200.0,
+                   reward={"overspeed": 2.0})  # fmt: skip
+    env.reset(seed=0)
+    rows = []
+    for _ in range(120):
+        _, _, terminated, truncated, info = env.step(np.ones(2, dtype=np.float32))
+        rows.append((info["reward_terms"]["overspeed"], info["speed_m_s"]))
+        if terminated or truncated:
+            break
+    env.close()
+    cost, speed = np.array(rows).T
+    slow, fast = speed < 2.5, speed > 6.0
+    assert slow.any() and fast.any()
+    assert np.all(cost[slow] == 0.0)
+    np.testing.assert_allclose(cost[fast], -2.0 * (speed[fast] - 3.0) / 3.0, rtol=0.05)
+    default = gym.make(ENV_ID, course="flat", target_speed=3.0, max_distance=50.0)
+    default.reset(seed=0)
+    assert default.step(np.ones(2, dtype=np.float32))[4]["reward_terms"]["overspeed"] == 0.0
+    default.close()
+
+
 def test_speed_profile_option_sets_the_target_the_navigator_drives_at():
     profile = ((0.0, 3.0), (40.0, 3.0), (60.0, 6.0))
     env = gym.make(ENV_ID, course="flat", max_distance=120.0, speed_profile=profile)

@@ -47,6 +47,7 @@ Reward per step, each term in ``info["reward_terms"]`` (weights are options):
 | energy | -w * electrical energy drawn from the bus this step / 100 kJ |
 | attitude | -w * (roll and pitch beyond 15 deg, in rad) |
 | action_rate | -w * squared change of the action |
+| overspeed | -w * (speed along the path over the speed target) / speed target, 0 at or under it |
 | terminal | +w on completing the course, -w on rollover, stuck or leaving the course |
 
 Conditions drawn at each reset (``randomise``, ``start_perturbation``) are in the reset's
@@ -108,7 +109,9 @@ LOOKAHEAD_M = (5.0, 10.0, 15.0, 20.0, 25.0)
 OBS_SIZE = 27  # 29 with action_type="residual", more with observation_extras
 SENSED = slice(0, OBS_SIZE)  # the entries observation noise applies to
 NUMERICAL_FAILURE = "numerical failure"
-REWARD_TERMS = ("progress", "cross_track", "heading", "energy", "attitude", "action_rate")
+REWARD_TERMS = (
+    "progress", "cross_track", "heading", "energy", "attitude", "action_rate", "overspeed"
+)  # fmt: skip
 
 
 class CourseFollowingEnv(gym.Env):
@@ -302,7 +305,8 @@ class CourseFollowingEnv(gym.Env):
         e, st = self.navigator.errors, sim.state
         # progress beyond the speed target earns nothing: the target is the task, not a floor
         target = self.speed_target
-        progress = min(e.s - self._s_prev, target * dt)
+        gained = e.s - self._s_prev
+        progress = min(gained, target * dt)
         self._s_prev = e.s
         roll, pitch = float(st.rpy[0]), float(st.rpy[1])
         excess = max(abs(roll) - math.radians(15.0), 0) + max(abs(pitch) - math.radians(15.0), 0)
@@ -314,6 +318,7 @@ class CourseFollowingEnv(gym.Env):
             "energy": -w.energy * energy_j / 1e5,
             "attitude": -w.attitude * excess,
             "action_rate": -w.action_rate * float(np.sum((a - self._prev_action) ** 2)),
+            "overspeed": -w.overspeed * max(gained - target * dt, 0.0) / (target * dt),
             "terminal": 0.0,
         }
         self._prev_action = a

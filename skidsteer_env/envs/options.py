@@ -42,6 +42,9 @@ class RewardWeights:
     energy: float = 0.05
     attitude: float = 1.0
     action_rate: float = 0.05
+    # 0 by default: the shipped policies were trained without it. The capped progress alone
+    # leaves speeding free (a pure PPO drove 6 m/s for a 3 m/s target): TRAINING.md.
+    overspeed: float = 0.0
     terminal: float = 20.0
 
     def __post_init__(self) -> None:
