@@ -75,7 +75,7 @@ def test_navigator_policy_completes_a_short_course_through_the_env():
     assert info["outcome"] == "completed" and terminated
     assert terms["terminal"] > 0
     assert set(terms) == {"progress", "cross_track", "heading", "energy", "attitude",
-                          "action_rate", "terminal"}  # fmt: skip
+                          "action_rate", "overspeed", "terminal"}  # fmt: skip
 
 
 def test_random_actions_for_thousands_of_steps_give_no_nan():
