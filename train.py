@@ -9,7 +9,11 @@ Settings come from ``agents/<algo>.yaml`` (or ``--config FILE``), overridden by 
 KEY=VALUE`` (dotted, e.g. ``--set env.control_rate=20``) and the flags; the environment options
 are checked before anything is written. Training courses are procedural (``course: random``);
 evaluation runs on a held-out military course. A ``curriculum`` section raises the procedural
-courses' difficulty as training goes (``agents/curriculum.py``; ``agents/ppo_pure.yaml``).
+courses' difficulty as training goes (``agents/curriculum.py``; ``agents/ppo_pure.yaml``). An
+``imitation`` section starts a new run with DAgger rounds, the waypoint navigator as the expert,
+before PPO (``agents/imitation.py``; ``agents/ppo_pure_dagger.yaml``): the cloned policy is saved
+as ``imitation_model.zip`` (with ``imitation_model_vecnormalize.pkl``) and the rounds in
+``imitation.json``.
 Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnormalize.pkl``
 (its normalisation statistics), ``best_model.zip`` and ``best_model_vecnormalize.pkl`` (once an
 evaluation has run; the statistics it was evaluated with), ``curriculum.json`` (with a
@@ -77,14 +81,21 @@ def settings(args: argparse.Namespace) -> dict[str, Any]:
     return cfg
 
 
-def make_env(env_kwargs: dict[str, Any], seed: int, rank: int):
+def make_env(env_kwargs: dict[str, Any], seed: int, rank: int, expert: bool = False):
+    """A worker's environment; ``expert``: with the navigator's labels (``ExpertLabels``)."""
+
     def thunk():
         import gymnasium as gym
         from stable_baselines3.common.monitor import Monitor
 
         import skidsteer_env  # noqa: F401  (registers the environment)
 
-        env = Monitor(gym.make("SkidSteer/CourseFollowing-v0", **env_kwargs))
+        env = gym.make("SkidSteer/CourseFollowing-v0", **env_kwargs)
+        if expert:
+            from agents.imitation import ExpertLabels
+
+            env = ExpertLabels(env)
+        env = Monitor(env)
         env.reset(seed=seed + 1000 * rank)
         return env
 
@@ -106,7 +117,8 @@ def build_model(cfg: dict[str, Any], venv, out: Path, seed: int, resume: str | N
                   tensorboard_log=tb, policy_kwargs=policy_kwargs, device="cpu")  # fmt: skip
     if cfg["algo"] == "ppo":
         return PPO(n_steps=cfg["n_steps"], n_epochs=cfg["n_epochs"], gae_lambda=cfg["gae_lambda"],
-                   clip_range=cfg["clip_range"], ent_coef=cfg["ent_coef"], **common)  # fmt: skip
+                   clip_range=cfg["clip_range"], ent_coef=cfg["ent_coef"],
+                   target_kl=cfg.get("target_kl"), **common)  # fmt: skip
     return SAC(buffer_size=cfg["buffer_size"], tau=cfg["tau"],
                learning_starts=cfg["learning_starts"], **common)  # fmt: skip
 
@@ -202,6 +214,7 @@ def main(argv: list[str] | None = None) -> int:
         eval_kwargs = _eval_kwargs(cfg)
         CourseFollowingConfig.from_kwargs(eval_kwargs)
         curriculum = _curriculum(cfg)
+        imitation = None if args.resume else _imitation(cfg)
         if args.resume:
             _check_resume(Path(args.resume), cfg["normalize"], args.total_timesteps)
     except (SkidSteerError, TypeError) as exc:
@@ -223,7 +236,8 @@ def main(argv: list[str] | None = None) -> int:
     from skidsteer_env.envs.vector import CheckedSubprocVecEnv
 
     env_kwargs = dict(cfg["env"])
-    makers = [make_env(env_kwargs, args.seed, k) for k in range(args.n_envs)]
+    makers = [make_env(env_kwargs, args.seed, k, expert=imitation is not None)
+              for k in range(args.n_envs)]  # fmt: skip
     if args.n_envs > 1:
         labels = [f"course={env_kwargs.get('course')}, seed {args.seed + 1000 * k}"
                   for k in range(args.n_envs)]  # fmt: skip
@@ -238,6 +252,8 @@ def main(argv: list[str] | None = None) -> int:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
     model = build_model(cfg, venv, out, args.seed, args.resume)
+    if imitation is not None:
+        _imitate(model, venv, imitation, out, args.seed)
     every = max(1, cfg["eval_freq"] // args.n_envs)
 
     class SyncNorm(EvalCallback):
@@ -303,6 +319,30 @@ def _curriculum(cfg: dict[str, Any]):
         raise ConfigError("train.py", "curriculum", "set for a fixed course",
                           "a curriculum with env.course: random only")  # fmt: skip
     return CurriculumConfig.from_mapping(cfg["curriculum"])
+
+
+def _imitation(cfg: dict[str, Any]):
+    """The checked DAgger settings, or None (PPO only: the start is a Gaussian policy)."""
+    if cfg.get("imitation") is None:
+        return None
+    from agents.imitation import ImitationConfig
+    from skidsteer_env.errors import ConfigError
+
+    if cfg["algo"] != "ppo":
+        raise ConfigError("train.py", "imitation", f"set for {cfg['algo']}", "ppo only")
+    if not cfg["normalize"]:  # the rounds read raw observations back from VecNormalize
+        raise ConfigError("train.py", "imitation", "set with normalize: false", "normalize: true")
+    return ImitationConfig.from_mapping(cfg["imitation"])
+
+
+def _imitate(model, venv, imitation, out: Path, seed: int) -> None:
+    """DAgger before PPO: the cloned model and its statistics, and the record of the rounds."""
+    from agents.imitation import dagger
+
+    write_json(out / "imitation.json", dagger(model, venv, imitation, seed))
+    model.save(out / "imitation_model.zip")
+    with atomic_path(out / "imitation_model_vecnormalize.pkl") as tmp:
+        venv.save(str(tmp))
 
 
 def _eval_kwargs(cfg: dict[str, Any]) -> dict[str, Any]:

@@ -1,0 +1,229 @@
+"""An imitation start for a pure policy: DAgger with the waypoint navigator as the expert, then
+PPO from there (``train.py``'s ``imitation`` section; ``agents/ppo_pure_dagger.yaml``).
+
+PPO from a random policy spends millions of steps learning to drive at all, and the pure run of
+``agents/ppo_pure.yaml`` at 2M steps still ignored low speed targets. Starting RL from a
+demonstrator's policy is the field's answer (e.g. Rajeswaran et al. 2018, arXiv:1709.10087:
+behaviour cloning, then policy gradient). Cloning alone drifts: the learner's small errors take
+it to states the expert never visited. DAgger (Ross, Gordon & Bagnell 2011, AISTATS, "A
+Reduction of Imitation Learning and Structured Prediction to No-Regret Online Learning") fixes
+that by labelling the states the learner itself visits:
+
+* round ``i`` (``0 .. rounds - 1``) drives ``steps_per_round`` environment steps (all workers)
+  with the mixed policy: each step, the expert's action with probability ``beta ** i`` (round 0:
+  the expert alone), else the learner's deterministic action;
+* every visited state is labelled with the expert's action there (:class:`ExpertLabels`: the
+  navigator in the worker, queried once per step, so its integrators follow the states seen);
+* the learner's mean action is fitted to all labels so far (mean squared error, ``epochs`` over
+  the aggregate, Adam at ``learning_rate``).
+
+The navigator needs the simulator state, not only the observation, and keeps two integrators,
+so the clone is an approximation; ``imitation.json`` records how close (``label_rmse``, in
+units of the maximum torque, on the round's new states before it is fitted to them).
+
+Before PPO starts, the critic is fitted to the discounted returns of the collected episodes
+(``gamma`` of the run; the steps of an episode the collection cut short are left out), and the
+policy's log standard deviation is set to ``log_std``: a random critic's advantages would push
+the cloned actor anywhere in its first updates. Observation statistics (VecNormalize) come from
+the collected states and go on updating in PPO.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from agents.policies import NavigatorPolicy
+from skidsteer_env.envs.options import number, whole_number
+from skidsteer_env.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ImitationConfig:
+    """DAgger settings (see the module docstring)."""
+
+    rounds: int = 4
+    steps_per_round: int = 25_000  # environment steps per round, all workers together
+    beta: float = 0.5  # the expert drives a step with probability beta ** round
+    epochs: int = 10  # passes over the aggregated labels after each round
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+    log_std: float = -2.0  # PPO's exploration after cloning: std 0.14 of the torque range
+    critic_epochs: int = 10  # passes over the collected returns before PPO starts
+
+    def __post_init__(self) -> None:
+        whole_number("imitation.rounds", self.rounds, 1, 100)
+        whole_number("imitation.steps_per_round", self.steps_per_round, 1, 10**8)
+        number("imitation.beta", self.beta, 0.0, 1.0)
+        whole_number("imitation.epochs", self.epochs, 1, 10_000)
+        whole_number("imitation.batch_size", self.batch_size, 1, 10**6)
+        number("imitation.learning_rate", self.learning_rate, 0.0, 1.0, lo_open=True)
+        number("imitation.log_std", self.log_std, -10.0, 2.0)
+        whole_number("imitation.critic_epochs", self.critic_epochs, 0, 10_000)
+
+    @classmethod
+    def from_mapping(cls, data: Any) -> ImitationConfig:
+        """The checked settings from the YAML mapping (unknown keys named)."""
+        if not isinstance(data, dict):
+            raise ConfigError("train.py", "imitation", repr(data), "a mapping of settings")
+        known = [f.name for f in fields(cls)]
+        unknown = sorted(set(data) - set(known))
+        if unknown:
+            raise ConfigError("train.py", f"imitation.{unknown[0]}", "unknown key",
+                              "keys " + ", ".join(known))  # fmt: skip
+        return cls(**data)
+
+
+class ExpertLabels(gym.Wrapper):
+    """Adds ``expert_action()``: the navigator's action for the environment's current state, in
+    the environment's action space (one call per step: the navigator's integrators advance)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.expert = NavigatorPolicy(env)
+        self._new_episode = True
+
+    def reset(self, **kwargs: Any):
+        self._new_episode = True
+        return self.env.reset(**kwargs)
+
+    def expert_action(self) -> np.ndarray:
+        start = np.array([self._new_episode])
+        self._new_episode = False
+        action, _ = self.expert.predict(None, episode_start=start)
+        return action
+
+
+def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> np.ndarray:
+    """Per worker stream, shape (steps, workers): the discounted return from each step to its
+    episode's end; NaN for the steps of the episode still running when the collection ended."""
+    out = np.full(rewards.shape, np.nan)
+    running = np.full(rewards.shape[1], np.nan)  # unknown until a done is seen
+    for t in range(rewards.shape[0] - 1, -1, -1):
+        running = np.where(dones[t], rewards[t], rewards[t] + gamma * running)
+        out[t] = running
+    return out
+
+
+def collect(model: Any, venv: Any, steps: int, beta: float, rng: np.random.Generator,
+            gamma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Drive about ``steps`` steps (all workers) with the mixed policy. Returns the raw
+    observations (n, obs), the expert's actions there (n, act) and the discounted returns (n,;
+    NaN in episodes the collection cut short). ``venv``: a VecNormalize over workers wrapped
+    in :class:`ExpertLabels` (its statistics update with the states seen)."""
+    n = venv.num_envs
+    obs = venv.reset()
+    raw, labels, rewards, dones = [], [], [], []
+    for _ in range(max(1, -(-steps // n))):
+        expert = np.asarray(venv.env_method("expert_action"), dtype=np.float32)
+        learner, _ = model.predict(obs, deterministic=True)
+        action = np.where((rng.random(n) < beta)[:, None], expert, learner)
+        raw.append(venv.get_original_obs().copy())
+        labels.append(expert)
+        obs, reward, done, _ = venv.step(action)
+        rewards.append(reward)
+        dones.append(done)
+    returns = discounted_returns(np.array(rewards), np.array(dones), gamma)
+    return _flat(raw), _flat(labels), returns.reshape(-1)
+
+
+def _flat(per_step: list[np.ndarray]) -> np.ndarray:
+    """(steps, workers, k) stacked to (steps * workers, k)."""
+    a = np.stack(per_step)
+    return a.reshape(-1, *a.shape[2:])
+
+
+def _batches(n: int, size: int, rng: np.random.Generator):
+    order = rng.permutation(n)
+    for start in range(0, n, size):
+        yield order[start : start + size]
+
+
+def fit_actor(policy: Any, obs: np.ndarray, labels: np.ndarray, cfg: ImitationConfig,
+              rng: np.random.Generator) -> float:  # fmt: skip
+    """Fit the policy's mean action to ``labels`` (normalised ``obs``); the last epoch's mean
+    squared error."""
+    import torch
+
+    params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
+    opt = torch.optim.Adam(params, lr=cfg.learning_rate)
+    x, y = torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(labels)
+    loss_sum = 0.0
+    for _ in range(cfg.epochs):
+        loss_sum = 0.0
+        for idx in _batches(len(x), cfg.batch_size, rng):
+            mean = policy.get_distribution(x[idx]).distribution.mean
+            loss = torch.nn.functional.mse_loss(mean, y[idx])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            loss_sum += loss.item() * len(idx)
+    return loss_sum / len(x)
+
+
+def fit_critic(policy: Any, obs: np.ndarray, returns: np.ndarray, cfg: ImitationConfig,
+               rng: np.random.Generator) -> float:  # fmt: skip
+    """Fit the value head to the discounted ``returns`` (rows with a NaN return left out); the
+    last epoch's root mean squared error (reward units), NaN when nothing was fitted."""
+    import torch
+
+    known = np.isfinite(returns)
+    if cfg.critic_epochs == 0 or not known.any():
+        return float("nan")
+    params = [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
+    opt = torch.optim.Adam(params, lr=cfg.learning_rate)
+    x = torch.as_tensor(obs[known], dtype=torch.float32)
+    y = torch.as_tensor(returns[known], dtype=torch.float32)
+    sq = 0.0
+    for _ in range(cfg.critic_epochs):
+        sq = 0.0
+        for idx in _batches(len(x), cfg.batch_size, rng):
+            loss = torch.nn.functional.mse_loss(policy.predict_values(x[idx]).squeeze(-1), y[idx])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sq += loss.item() * len(idx)
+    return float(np.sqrt(sq / len(x)))
+
+
+def label_rmse(model: Any, obs: np.ndarray, labels: np.ndarray) -> float:
+    """Root mean square of learner (deterministic, clipped) minus expert action."""
+    action, _ = model.predict(obs, deterministic=True)
+    return float(np.sqrt(np.mean((action - labels) ** 2)))
+
+
+def dagger(model: Any, venv: Any, cfg: ImitationConfig, seed: int) -> dict[str, Any]:
+    """Run the DAgger rounds on ``model`` (an SB3 PPO with a Gaussian policy) through ``venv``
+    (VecNormalize over :class:`ExpertLabels` workers), fit its critic and set its exploration;
+    returns the record (settings, per round: expert share, steps, label RMSE before and after
+    fitting, the fit's MSE; the critic's RMSE)."""
+    import torch
+
+    rng = np.random.default_rng(seed)
+    policy = model.policy
+    gamma = float(model.gamma)
+    data: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    record: dict[str, Any] = {"settings": asdict(cfg), "rounds": []}
+    for i in range(cfg.rounds):
+        beta = cfg.beta**i
+        batch = collect(model, venv, cfg.steps_per_round, beta, rng, gamma)
+        data.append(batch)
+        obs, labels, returns = (np.concatenate(part) for part in zip(*data, strict=True))
+        normed = venv.normalize_obs(obs)
+        new = venv.normalize_obs(batch[0])
+        before = label_rmse(model, new, batch[1])
+        mse = fit_actor(policy, normed, labels, cfg, rng)
+        after = label_rmse(model, new, batch[1])
+        record["rounds"].append({"round": i, "expert_share": beta, "steps": len(batch[0]),
+                                 "label_rmse_before": before, "label_rmse_after": after,
+                                 "fit_mse": mse})  # fmt: skip
+        print(f"DAgger round {i}: expert share {beta:.3f}, {len(batch[0])} steps, "
+              f"label RMSE {before:.4f} -> {after:.4f}", flush=True)  # fmt: skip
+    record["critic_rmse"] = fit_critic(policy, normed, returns, cfg, rng)
+    record["returns_known"] = int(np.isfinite(returns).sum())
+    with torch.no_grad():
+        policy.log_std.fill_(cfg.log_std)
+    return record

@@ -1,0 +1,110 @@
+"""The DAgger start of a pure policy (agents/imitation.py): the expert's labels are the
+navigator's actions, returns are discounted per episode, and the clone comes close to the
+navigator on the states it visits."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import skidsteer_env  # noqa: F401  (registers the environment)
+from agents.imitation import ExpertLabels, ImitationConfig, discounted_returns
+from agents.policies import NavigatorPolicy
+from skidsteer_env.envs import ENV_ID
+from skidsteer_env.errors import ConfigError
+
+PURE = {"course": "flat", "max_distance": 25.0, "control_rate": 20.0,
+        "observation_extras": ["previous_action", "speed_ahead"]}  # fmt: skip
+
+
+def test_discounted_returns_run_to_each_episode_end_and_leave_cut_episodes_unknown():
+    rewards = np.array([[1.0, 2.0], [1.0, 2.0], [1.0, 2.0]])
+    dones = np.array([[False, True], [True, False], [False, False]])
+    out = discounted_returns(rewards, dones, 0.5)
+    assert out[:, 0].tolist()[:2] == [1.5, 1.0] and np.isnan(out[2, 0])
+    assert out[0, 1] == 2.0 and np.isnan(out[1:, 1]).all()
+
+
+def _positions(env, actions) -> list[tuple[float, ...]]:
+    env.reset(seed=3)
+    track = []
+    for _ in range(40):
+        _, _, terminated, truncated, _ = env.step(actions())
+        track.append(tuple(env.unwrapped.sim.state.position))
+        if terminated or truncated:
+            break
+    return track
+
+
+def test_driving_by_the_expert_labels_is_driving_by_the_navigator():
+    labelled = ExpertLabels(gym.make(ENV_ID, **PURE))
+    plain = gym.make(ENV_ID, **PURE)
+    navigator = NavigatorPolicy(plain)
+    starts = iter([True] + [False] * 100)
+    by_labels = _positions(labelled, labelled.expert_action)
+    by_navigator = _positions(
+        plain, lambda: navigator.predict(None, episode_start=np.array([next(starts)]))[0]
+    )
+    assert len(by_labels) > 10 and by_labels == by_navigator
+
+
+@pytest.mark.parametrize(("data", "fragment"), [
+    ({"rounds": 0}, "imitation.rounds"), ({"beta": 1.5}, "imitation.beta"),
+    ({"epoch": 3}, "imitation.epoch"), ([1], "imitation"),
+])  # fmt: skip
+def test_bad_imitation_settings_are_named(data, fragment):
+    with pytest.raises(ConfigError, match=fragment):
+        ImitationConfig.from_mapping(data)
+
+
+def test_imitation_for_sac_is_refused_before_anything_is_written(tmp_path, capsys):
+    import train
+
+    args = ["--algo", "sac", "--config", str(train.AGENTS / "ppo_pure_dagger.yaml"),
+            "--out", str(tmp_path / "o")]  # fmt: skip
+    assert train.main(args) == 2
+    assert "imitation" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def _navigator_states(env_kwargs: dict, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Observations and the navigator's actions while it drives (a course not trained on)."""
+    env = gym.make(ENV_ID, **env_kwargs)
+    navigator = NavigatorPolicy(env)
+    obs, _ = env.reset(seed=5)
+    seen, labels = [], []
+    for k in range(steps):
+        action, _ = navigator.predict(obs, episode_start=np.array([k == 0]))
+        seen.append(obs)
+        labels.append(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    return np.array(seen), np.array(labels)
+
+
+def test_dagger_clones_the_navigator_on_a_course_it_never_saw(tmp_path):
+    import train
+    from agents.policies import SB3Policy
+
+    args = ["--config", str(train.AGENTS / "ppo_pure_dagger.yaml"), "--n-envs", "1",
+            "--total-timesteps", "64", "--out", str(tmp_path), "--no-progress",
+            "--set", "n_steps=64", "--set", "batch_size=32", "--set", "eval_freq=100000",
+            "--set", "env.random_length=60.0", "--set", "imitation.rounds=2",
+            "--set", "imitation.steps_per_round=800", "--set", "imitation.epochs=20"]  # fmt: skip
+    assert train.main(args) == 0
+    record = json.loads((tmp_path / "imitation.json").read_text())
+    assert [r["expert_share"] for r in record["rounds"]] == [1.0, 0.5]
+    assert record["returns_known"] > 0 and np.isfinite(record["critic_rmse"])
+    clone = SB3Policy(tmp_path / "imitation_model.zip")
+    assert clone.obs_rms is not None  # its own statistics, saved beside it
+    log_std = clone.model.policy.log_std.detach().numpy()
+    assert np.allclose(log_std, record["settings"]["log_std"])
+    obs, labels = _navigator_states(clone.env_kwargs | {"course": "perryman-a",
+                                                        "max_distance": 40.0}, 80)  # fmt: skip
+    action, _ = clone.predict(obs)
+    # an untrained policy's mean action is ~0 (SB3's action head starts at gain 0.01)
+    assert np.sqrt(np.mean((action - labels) ** 2)) < 0.5 * np.sqrt(np.mean(labels**2))
