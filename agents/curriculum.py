@@ -22,10 +22,11 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from agents.settings import section_from_mapping
 from skidsteer_env.envs.options import number, whole_number
 from skidsteer_env.errors import ConfigError
 from skidsteer_env.io import write_json
@@ -62,14 +63,7 @@ class CurriculumConfig:
     @classmethod
     def from_mapping(cls, data: Any) -> CurriculumConfig:
         """The checked settings from the YAML mapping (unknown keys named)."""
-        if not isinstance(data, dict):
-            raise ConfigError("train.py", "curriculum", repr(data), "a mapping of settings")
-        known = [f.name for f in fields(cls)]
-        unknown = sorted(set(data) - set(known))
-        if unknown:
-            raise ConfigError("train.py", f"curriculum.{unknown[0]}", "unknown key",
-                              "keys " + ", ".join(known))  # fmt: skip
-        return cls(**data)
+        return section_from_mapping(cls, "curriculum", data)
 
 
 class DifficultySchedule:

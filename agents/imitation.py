@@ -30,15 +30,15 @@ the collected states and go on updating in PPO.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from agents.policies import NavigatorPolicy
+from agents.settings import section_from_mapping
 from skidsteer_env.envs.options import number, whole_number
-from skidsteer_env.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -67,14 +67,7 @@ class ImitationConfig:
     @classmethod
     def from_mapping(cls, data: Any) -> ImitationConfig:
         """The checked settings from the YAML mapping (unknown keys named)."""
-        if not isinstance(data, dict):
-            raise ConfigError("train.py", "imitation", repr(data), "a mapping of settings")
-        known = [f.name for f in fields(cls)]
-        unknown = sorted(set(data) - set(known))
-        if unknown:
-            raise ConfigError("train.py", f"imitation.{unknown[0]}", "unknown key",
-                              "keys " + ", ".join(known))  # fmt: skip
-        return cls(**data)
+        return section_from_mapping(cls, "imitation", data)
 
 
 class ExpertLabels(gym.Wrapper):

@@ -16,8 +16,9 @@ env:
   # torque is low-pass filtered (its last output is the clone's best guess of its state);
   # speed_ahead: the navigator slows before curves from the profile ahead
   observation_extras: [previous_action, speed_ahead]
-  # overspeed: the benchmark counts no time under the target's, so faster earns nothing
-  reward: {energy: 5.0, overspeed: 1.0}
+  # overspeed: the benchmark counts no time under the target's, so faster earns nothing;
+  # underspeed: under the target the capped progress sums to the same at any speed
+  reward: {energy: 5.0, overspeed: 1.0, underspeed: 1.0}
 imitation:                     # agents/imitation.py
   rounds: 4
   steps_per_round: 25000

@@ -75,7 +75,7 @@ def test_navigator_policy_completes_a_short_course_through_the_env():
     assert info["outcome"] == "completed" and terminated
     assert terms["terminal"] > 0
     assert set(terms) == {"progress", "cross_track", "heading", "energy", "attitude",
-                          "action_rate", "overspeed", "terminal"}  # fmt: skip
+                          "action_rate", "overspeed", "underspeed", "terminal"}  # fmt: skip
 
 
 def test_random_actions_for_thousands_of_steps_give_no_nan():
@@ -305,3 +305,39 @@ def test_weaker_soil_sinks_the_vehicle_deeper():
         sinkage[strength] = float(np.mean(sim.tire_out.sinkage))
         sim.close()
     assert sinkage[0.5] > 1.2 * sinkage[1.5] > 0.0
+
+
+def _flat_episode(speed: float, reward: dict) -> tuple[float, float, int]:
+    """A navigator cruising at ``speed`` on 60 m of the flat course (target 6 m/s): the
+    progress and underspeed sums and the steps taken."""
+    from skidsteer_env.control.navigator import Navigator
+    from skidsteer_env.vehicle.wheels import WHEELS
+
+    env = gym.make(ENV_ID, course="flat", target_speed=6.0, max_distance=60.0, reward=reward)
+    env.reset(seed=0)
+    base = env.unwrapped
+    nav = Navigator(base.path, base.sim.cfg, speed=speed)
+    sums, steps = {"progress": 0.0, "underspeed": 0.0}, 0
+    while True:
+        torque = nav.command(base.sim.state, base.step_time).wheel_torque
+        action = WHEELS.side_values(np.asarray(torque) / base.sim.cfg.drive.max_wheel_torque)
+        _, _, terminated, truncated, info = env.step(np.clip(action, -1, 1))
+        steps += 1
+        for k in sums:
+            sums[k] += info["reward_terms"][k]
+        if terminated or truncated:
+            break
+    env.close()
+    return sums["progress"], sums["underspeed"], steps
+
+
+def test_underspeed_makes_a_slow_course_cost_what_the_capped_progress_does_not():
+    """Under the target the capped progress sums to about the same over a course whatever the
+    speed; the underspeed term (w (target - v) / target per step) makes the slow run cost."""
+    fast = _flat_episode(6.0, {"underspeed": 1.0})
+    slow = _flat_episode(3.0, {"underspeed": 1.0})
+    assert slow[2] > 1.6 * fast[2]  # about twice the steps
+    assert slow[0] == pytest.approx(fast[0], rel=0.1)  # progress: the same sum
+    per_step = slow[1] / slow[2]
+    assert -0.6 < per_step < -0.4  # about -(6 - 3) / 6 on average (with the start from rest)
+    assert slow[1] < 3 * fast[1]

@@ -48,6 +48,7 @@ Reward per step, each term in ``info["reward_terms"]`` (weights are options):
 | attitude | -w * (roll and pitch beyond 15 deg, in rad) |
 | action_rate | -w * squared change of the action |
 | overspeed | -w * (speed along the path over the speed target) / speed target, 0 at or under it |
+| underspeed | -w * (speed target less the speed along the path) / speed target, 0 at or over it |
 | terminal | +w on completing the course, -w on rollover, stuck or leaving the course |
 
 Conditions drawn at each reset (``randomise``, ``start_perturbation``) are in the reset's
@@ -110,7 +111,8 @@ OBS_SIZE = 27  # 29 with action_type="residual", more with observation_extras
 SENSED = slice(0, OBS_SIZE)  # the entries observation noise applies to
 NUMERICAL_FAILURE = "numerical failure"
 REWARD_TERMS = (
-    "progress", "cross_track", "heading", "energy", "attitude", "action_rate", "overspeed"
+    "progress", "cross_track", "heading", "energy", "attitude", "action_rate", "overspeed",
+    "underspeed",
 )  # fmt: skip
 
 
@@ -319,6 +321,7 @@ class CourseFollowingEnv(gym.Env):
             "attitude": -w.attitude * excess,
             "action_rate": -w.action_rate * float(np.sum((a - self._prev_action) ** 2)),
             "overspeed": -w.overspeed * max(gained - target * dt, 0.0) / (target * dt),
+            "underspeed": -w.underspeed * max(target * dt - gained, 0.0) / (target * dt),
             "terminal": 0.0,
         }
         self._prev_action = a

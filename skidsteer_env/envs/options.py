@@ -45,6 +45,9 @@ class RewardWeights:
     # 0 by default: the shipped policies were trained without it. The capped progress alone
     # leaves speeding free (a pure PPO drove 6 m/s for a 3 m/s target): TRAINING.md.
     overspeed: float = 0.0
+    # 0 by default, as overspeed. Under the target the capped progress sums to the distance over
+    # (target x step time) at any speed: driving slowly costs only the discount (TRAINING.md).
+    underspeed: float = 0.0
     terminal: float = 20.0
 
     def __post_init__(self) -> None:
