@@ -135,6 +135,25 @@ def _batches(n: int, size: int, rng: np.random.Generator):
         yield order[start : start + size]
 
 
+def _minimise(params: list, loss_of: Any, n: int, epochs: int, cfg: ImitationConfig,
+              rng: np.random.Generator) -> float:  # fmt: skip
+    """Adam at ``cfg.learning_rate`` over ``epochs`` passes of minibatches of the ``n`` rows;
+    ``loss_of(rows)`` is the mean loss of those rows. Returns the last pass's mean loss."""
+    import torch
+
+    opt = torch.optim.Adam(params, lr=cfg.learning_rate)
+    total = 0.0
+    for _ in range(epochs):
+        total = 0.0
+        for idx in _batches(n, cfg.batch_size, rng):
+            loss = loss_of(idx)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += loss.item() * len(idx)
+    return total / n
+
+
 def fit_actor(policy: Any, obs: np.ndarray, labels: np.ndarray, cfg: ImitationConfig,
               rng: np.random.Generator) -> float:  # fmt: skip
     """Fit the policy's mean action to ``labels`` (normalised ``obs``); the last epoch's mean
@@ -142,19 +161,13 @@ def fit_actor(policy: Any, obs: np.ndarray, labels: np.ndarray, cfg: ImitationCo
     import torch
 
     params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
-    opt = torch.optim.Adam(params, lr=cfg.learning_rate)
     x, y = torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(labels)
-    loss_sum = 0.0
-    for _ in range(cfg.epochs):
-        loss_sum = 0.0
-        for idx in _batches(len(x), cfg.batch_size, rng):
-            mean = policy.get_distribution(x[idx]).distribution.mean
-            loss = torch.nn.functional.mse_loss(mean, y[idx])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            loss_sum += loss.item() * len(idx)
-    return loss_sum / len(x)
+
+    def loss_of(idx):
+        mean = policy.get_distribution(x[idx]).distribution.mean
+        return torch.nn.functional.mse_loss(mean, y[idx])
+
+    return _minimise(params, loss_of, len(x), cfg.epochs, cfg, rng)
 
 
 def fit_critic(policy: Any, obs: np.ndarray, returns: np.ndarray, cfg: ImitationConfig,
@@ -167,19 +180,13 @@ def fit_critic(policy: Any, obs: np.ndarray, returns: np.ndarray, cfg: Imitation
     if cfg.critic_epochs == 0 or not known.any():
         return float("nan")
     params = [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
-    opt = torch.optim.Adam(params, lr=cfg.learning_rate)
     x = torch.as_tensor(obs[known], dtype=torch.float32)
     y = torch.as_tensor(returns[known], dtype=torch.float32)
-    sq = 0.0
-    for _ in range(cfg.critic_epochs):
-        sq = 0.0
-        for idx in _batches(len(x), cfg.batch_size, rng):
-            loss = torch.nn.functional.mse_loss(policy.predict_values(x[idx]).squeeze(-1), y[idx])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sq += loss.item() * len(idx)
-    return float(np.sqrt(sq / len(x)))
+
+    def loss_of(idx):
+        return torch.nn.functional.mse_loss(policy.predict_values(x[idx]).squeeze(-1), y[idx])
+
+    return float(np.sqrt(_minimise(params, loss_of, len(x), cfg.critic_epochs, cfg, rng)))
 
 
 def label_rmse(model: Any, obs: np.ndarray, labels: np.ndarray) -> float:
@@ -206,7 +213,7 @@ def dagger(model: Any, venv: Any, cfg: ImitationConfig, seed: int) -> dict[str, 
         data.append(batch)
         obs, labels, returns = (np.concatenate(part) for part in zip(*data, strict=True))
         normed = venv.normalize_obs(obs)
-        new = venv.normalize_obs(batch[0])
+        new = normed[-len(batch[0]) :]  # this round's states, the last rows
         before = label_rmse(model, new, batch[1])
         mse = fit_actor(policy, normed, labels, cfg, rng)
         after = label_rmse(model, new, batch[1])
