@@ -13,7 +13,8 @@ courses' difficulty as training goes (``agents/curriculum.py``; ``agents/ppo_pur
 ``imitation`` section starts a new run with DAgger rounds, the waypoint navigator as the expert,
 before PPO (``agents/imitation.py``; ``agents/ppo_pure_dagger.yaml``): the cloned policy is saved
 as ``imitation_model.zip`` (with ``imitation_model_vecnormalize.pkl``) and the rounds in
-``imitation.json``.
+``imitation.json``. ``init_from: MODEL.zip`` starts a new run from that model's weights and
+statistics with this run's settings, ``init_log_std`` its exploration (``agents/warm_start.py``).
 Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnormalize.pkl``
 (its normalisation statistics), ``best_model.zip`` and ``best_model_vecnormalize.pkl`` (once an
 evaluation has run; the statistics it was evaluated with), ``curriculum.json`` (with a
@@ -37,6 +38,7 @@ from typing import Any
 import yaml
 
 from agents.policies import normalisation_stats
+from agents.warm_start import check_saved_model, warm_start
 from skidsteer_env.cli import count_arg, seed_arg
 from skidsteer_env.config.base import apply_overrides, load_yaml
 from skidsteer_env.errors import SkidSteerError
@@ -154,24 +156,10 @@ def _check_resume(checkpoint: Path, normalize: bool, total: int) -> None:
     """A clear error for a checkpoint that is missing, not an SB3 model, already at ``total``
     steps or without its normalisation statistics (a run resumed with fresh statistics would
     see its observations rescaled)."""
-    import zipfile
-
-    if not checkpoint.is_file():
-        raise SkidSteerError(f"--resume: no checkpoint {checkpoint}")
-    try:
-        with zipfile.ZipFile(checkpoint) as z:
-            done = int(json.loads(z.read("data"))["num_timesteps"])
-    except (zipfile.BadZipFile, KeyError, ValueError, TypeError):
-        raise SkidSteerError(f"--resume: {checkpoint} is not a saved SB3 model") from None
+    done = check_saved_model("--resume", checkpoint, normalize)
     if done >= total:
         raise SkidSteerError(
             f"--resume: {checkpoint} has {done} steps, --total-timesteps {total} are done"
-        )
-    if normalize and not normalisation_stats(checkpoint).is_file():
-        raise SkidSteerError(
-            f"--resume: no normalisation statistics for {checkpoint} (no "
-            f"{checkpoint.stem}_vecnormalize.pkl, rl_model_vecnormalize_<N>_steps.pkl or "
-            "vecnormalize.pkl beside it)"
         )
 
 
@@ -217,6 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         imitation = None if args.resume else _imitation(cfg)
         if args.resume:
             _check_resume(Path(args.resume), cfg["normalize"], args.total_timesteps)
+        start = warm_start(cfg, resume=args.resume is not None)
     except (SkidSteerError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -248,10 +237,14 @@ def main(argv: list[str] | None = None) -> int:
     if cfg["normalize"]:
         if args.resume:
             venv = VecNormalize.load(str(normalisation_stats(Path(args.resume))), venv)
+        elif start is not None:
+            venv = VecNormalize.load(str(start.stats), venv)
         else:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
     model = build_model(cfg, venv, out, args.seed, args.resume)
+    if start is not None:
+        start.apply(model)
     if imitation is not None:
         _imitate(model, venv, imitation, out, args.seed)
     every = max(1, cfg["eval_freq"] // args.n_envs)

@@ -1,0 +1,127 @@
+"""A new run from a saved model's weights (``train.py``'s ``init_from`` and ``init_log_std``).
+
+``--resume`` continues a run: stable-baselines3 reloads the model with the settings it was saved
+with (learning rate, clip range, ...) and its step count. Fine-tuning asks for the opposite: the
+weights and observation statistics of a model (a DAgger clone, a checkpoint of another run),
+this run's settings and a step count from zero. ``init_from: MODEL.zip`` does that. The model
+must have this run's algorithm, observation and action shapes and ``net_arch``; its
+normalisation statistics (``agents.policies.normalisation_stats``) come with it when the run
+normalises. ``init_log_std`` (PPO only) sets the policy's log standard deviation afterwards:
+the exploration noise a fine-tune starts with (the model's own, learned one, if unset).
+Everything is checked before the run writes anything.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from agents.policies import normalisation_stats
+from skidsteer_env.envs.options import number
+from skidsteer_env.errors import ConfigError, SkidSteerError
+
+
+def check_saved_model(flag: str, path: Path, normalize: bool) -> int:
+    """The number of steps ``path`` was trained for; a clear error (naming ``flag``) when it is
+    missing, not an SB3 model, or, for a normalising run, has no statistics beside it (a model
+    fed observations scaled by other statistics sees another input)."""
+    if not path.is_file():
+        raise SkidSteerError(f"{flag}: no model {path}")
+    try:
+        with zipfile.ZipFile(path) as z:
+            done = int(json.loads(z.read("data"))["num_timesteps"])
+    except (zipfile.BadZipFile, KeyError, ValueError, TypeError):
+        raise SkidSteerError(f"{flag}: {path} is not a saved SB3 model") from None
+    if normalize and not normalisation_stats(path).is_file():
+        raise SkidSteerError(
+            f"{flag}: no normalisation statistics for {path} (no "
+            f"{path.stem}_vecnormalize.pkl, rl_model_vecnormalize_<N>_steps.pkl or "
+            "vecnormalize.pkl beside it)"
+        )
+    return done
+
+
+@dataclass
+class WarmStart:
+    """The checked start: the saved model, where its statistics are, and the log std to set."""
+
+    path: Path
+    model: Any  # the loaded SB3 model
+    stats: Path | None
+    log_std: float | None
+
+    def apply(self, model: Any) -> None:
+        """Copy the saved weights into ``model`` (built with this run's settings) and set its
+        log std."""
+        import torch
+
+        model.policy.load_state_dict(self.model.policy.state_dict())
+        if self.log_std is not None:
+            with torch.no_grad():
+                model.policy.log_std.fill_(self.log_std)
+
+
+def warm_start(cfg: dict[str, Any], resume: bool) -> WarmStart | None:
+    """The checked ``init_from`` start of a run with settings ``cfg``, or None without one."""
+    log_std = cfg.get("init_log_std")
+    if cfg.get("init_from") is None:
+        if log_std is not None:
+            raise ConfigError("train.py", "init_log_std", repr(log_std), "with init_from only")
+        return None
+    if resume:
+        allowed = "one of them (--resume continues a run, init_from starts one)"
+        raise ConfigError("train.py", "init_from", "set with --resume", allowed)
+    if cfg.get("imitation") is not None:
+        raise ConfigError("train.py", "init_from", "set with an imitation section",
+                          "one start for the policy: init_from or imitation")  # fmt: skip
+    if log_std is not None:
+        if cfg["algo"] != "ppo":
+            raise ConfigError("train.py", "init_log_std", f"set for {cfg['algo']}", "ppo only")
+        log_std = number("init_log_std", log_std, -10.0, 2.0)
+    path = Path(cfg["init_from"])
+    check_saved_model("init_from", path, cfg["normalize"])
+    saved = _load(cfg["algo"], path)
+    _check_compatible(saved, cfg, path)
+    stats = normalisation_stats(path) if cfg["normalize"] else None
+    return WarmStart(path, saved, stats, log_std)
+
+
+def _load(algo: str, path: Path) -> Any:
+    from stable_baselines3 import PPO, SAC
+
+    try:
+        return (PPO if algo == "ppo" else SAC).load(path, device="cpu")
+    except Exception as exc:  # SB3 raises what torch or its own loader does
+        raise SkidSteerError(
+            f"init_from: {path} is not a saved {algo.upper()} model ({type(exc).__name__})"
+        ) from None
+
+
+def _check_compatible(saved: Any, cfg: dict[str, Any], path: Path) -> None:
+    """The saved model's spaces and layers are this run's (else its weights do not fit)."""
+    import gymnasium as gym
+
+    import skidsteer_env  # noqa: F401  (registers the environment)
+    from skidsteer_env.envs import ENV_ID
+
+    env = gym.make(ENV_ID, **cfg["env"])  # no world is built before a reset
+    ours = env.observation_space.shape, env.action_space.shape
+    env.close()
+    for what, theirs, mine in (
+        ("action", saved.action_space.shape, ours[1]),
+        ("observation", saved.observation_space.shape, ours[0]),
+    ):
+        if tuple(theirs) != tuple(mine):
+            raise SkidSteerError(
+                f"init_from: {path} takes {what}s of shape {tuple(theirs)}; this run's "
+                f"environment has {tuple(mine)} (its env options differ: observation_extras, "
+                "action_type)"
+            )
+    arch = saved.policy_kwargs.get("net_arch")
+    if arch is not None and list(arch) != list(cfg["net_arch"]):
+        raise SkidSteerError(
+            f"init_from: {path} has net_arch {list(arch)}, this run {list(cfg['net_arch'])}"
+        )

@@ -1,0 +1,99 @@
+"""train.py's ``init_from``: a new run from a saved model's weights and statistics, with the
+run's own settings and steps (agents/warm_start.py)."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+TINY = ["--n-envs", "1", "--no-progress", "--total-timesteps", "64", "--set", "n_steps=64",
+        "--set", "batch_size=32", "--set", "eval_freq=100000", "--set", "checkpoint_freq=100000",
+        "--set", "env.random_length=60.0"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    """A 64-step PPO run of the pure settings: the model to start from."""
+    import train
+
+    out = tmp_path_factory.mktemp("saved")
+    args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(out), *TINY]
+    assert train.main(args) == 0
+    return out / "final_model.zip"
+
+
+def _params(path):
+    from stable_baselines3 import PPO
+
+    model = PPO.load(path, device="cpu")
+    return model, {k: v.detach().numpy().copy() for k, v in model.policy.state_dict().items()}
+
+
+def test_a_warm_start_has_the_saved_weights_and_statistics_and_its_own_settings(saved, tmp_path):
+    """With a learning rate of 0 nothing moves in training, so the new run's final weights are
+    the saved model's (but the log std, set to init_log_std); its steps count from 0, its
+    learning rate is its own, and its observation statistics carry on from the saved ones."""
+    import train
+
+    args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
+            "--set", f"init_from={saved}", "--set", "init_log_std=-3.0",
+            "--set", "learning_rate=0.0"]  # fmt: skip
+    assert train.main(args) == 0
+    before, theirs = _params(saved)
+    after, ours = _params(tmp_path / "final_model.zip")
+    assert after.num_timesteps == 64 and after.learning_rate == 0.0
+    assert before.learning_rate != 0.0
+    for name, value in theirs.items():
+        if name == "log_std":
+            assert np.all(ours[name] == -3.0) and not np.allclose(value, -3.0)
+        else:
+            np.testing.assert_array_equal(ours[name], value, err_msg=name)
+    with open(saved.with_name("vecnormalize.pkl"), "rb") as f:
+        start = pickle.load(f).obs_rms.count
+    with open(tmp_path / "vecnormalize.pkl", "rb") as f:
+        end = pickle.load(f).obs_rms.count
+    assert end == pytest.approx(start + 64, abs=1.0)
+
+
+@pytest.mark.parametrize(
+    ("extra", "fragment"),
+    [
+        (["--resume", "{saved}"], "init_from: set with --resume"),
+        (["--set", "env.observation_extras=[previous_action]"], "observations of shape"),
+        (["--set", "env.action_type=six"], "actions of shape"),
+        (["--set", "net_arch=[32]"], "net_arch"),
+        (["--set", "init_log_std=nan"], "init_log_std"),
+    ],
+)
+def test_a_warm_start_that_cannot_fit_is_refused_before_anything_is_written(
+    saved, tmp_path, capsys, extra, fragment
+):
+    import train
+
+    out = tmp_path / "o"
+    args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(out),
+            "--total-timesteps", "1000", "--set", f"init_from={saved}",
+            *(e.format(saved=saved) for e in extra)]  # fmt: skip
+    assert train.main(args) == 2
+    assert fragment in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_init_log_std_and_imitation_need_init_from_alone(saved, tmp_path, capsys):
+    import train
+
+    out = tmp_path / "o"
+    base = ["--out", str(out), "--total-timesteps", "1000"]
+    pure = ["--config", str(train.AGENTS / "ppo_pure.yaml"), *base]
+    assert train.main([*pure, "--set", "init_log_std=-3.0"]) == 2
+    assert "init_log_std" in capsys.readouterr().err
+    dagger = ["--config", str(train.AGENTS / "ppo_pure_dagger.yaml"), *base]
+    assert train.main([*dagger, "--set", f"init_from={saved}"]) == 2
+    assert "imitation" in capsys.readouterr().err
+    assert train.main([*pure, "--set", f"init_from={saved.with_name('missing.zip')}"]) == 2
+    assert "no model" in capsys.readouterr().err
+    assert not out.exists()
