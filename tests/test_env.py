@@ -341,3 +341,26 @@ def test_underspeed_makes_a_slow_course_cost_what_the_capped_progress_does_not()
     per_step = slow[1] / slow[2]
     assert -0.6 < per_step < -0.4  # about -(6 - 3) / 6 on average (with the start from rest)
     assert slow[1] < 3 * fast[1]
+
+
+def test_error_integrals_sum_the_speed_and_lateral_errors_until_their_limits():
+    """Standing still 0.4 m left of a straight path with a 4 m/s target: the speed error is the
+    target and the lateral error the offset, so the integrals grow by (4, 0.4) x step time per
+    step; the speed integral stops at its 10 m limit (2.5 s), and a reset starts them at 0."""
+    env = gym.make(ENV_ID, course="flat", target_speed=4.0, max_distance=200.0,
+                   start_perturbation={"lateral_m": 0.4}, observation_extras=["error_integrals"],
+                   max_episode_time=60.0)  # fmt: skip
+    obs, info = env.reset(seed=0)
+    offset = info["conditions"]["start_lateral_m"]
+    assert abs(offset) > 0.05 and np.all(obs[-2:] == 0.0)
+    dt = env.unwrapped.step_time
+    for k in range(1, 81):
+        obs, _, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
+        assert not (terminated or truncated)
+        speed_int = min(4.0 * k * dt, 10.0)
+        assert obs[-2] * 10.0 == pytest.approx(speed_int, abs=0.02 * k * dt + 1e-6)
+        assert obs[-1] * 5.0 == pytest.approx(offset * k * dt, rel=0.02)
+    assert obs[-2] == pytest.approx(1.0)  # clamped at the limit
+    obs, _ = env.reset(seed=1)
+    assert np.all(obs[-2:] == 0.0)
+    env.close()

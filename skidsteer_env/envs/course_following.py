@@ -22,7 +22,15 @@ Observation (float32 Box, each entry scaled to about [-1, 1], clipped to [-10, 1
 | 27, 28 | ``action_type="residual"`` only: the navigator's left, right torque this step | / max |
 | then | ``observation_extras``, in the order given: ``"previous_action"`` (the last action, as \
 many entries as the action; zeros at the start), ``"speed_ahead"`` (the speed target at the 5 \
-look-ahead points) | 1, / 25 m/s |
+look-ahead points), ``"error_integrals"`` (the time integrals of the speed error, target less \
+the speed along the path, and of the lateral error, each clamped to +-limit) | 1, / 25 m/s, \
+/ 10 m and / 5 m s (the limits) |
+
+``error_integrals`` give a policy what the integral terms of a PI controller act on (the
+navigator integrates its speed and yaw-rate errors): a feed-forward network of the current
+state alone cannot remove a steady error whose cause it does not observe (a grade, soft soil,
+a mass other than the nominal; Astrom and Murray 2008, "Feedback Systems", Ch. 10). They
+start at zero at each reset and, as the other extras, are free of ``observation_noise``.
 
 ``observation_noise`` (default 0): Gaussian noise of that standard deviation (in the scaled units
 above) on entries 0-26, the sensed ones, drawn from a generator seeded at each reset (the same
@@ -110,6 +118,7 @@ LOOKAHEAD_M = (5.0, 10.0, 15.0, 20.0, 25.0)
 OBS_SIZE = 27  # 29 with action_type="residual", more with observation_extras
 SENSED = slice(0, OBS_SIZE)  # the entries observation noise applies to
 NUMERICAL_FAILURE = "numerical failure"
+INTEGRAL_LIMITS = np.array([10.0, 5.0])  # speed error (m/s) x s, lateral error (m) x s
 REWARD_TERMS = (
     "progress", "cross_track", "heading", "energy", "attitude", "action_rate", "overspeed",
     "underspeed",
@@ -134,7 +143,7 @@ class CourseFollowingEnv(gym.Env):
         self.base_vehicle = with_overrides(base, cfg.overrides) if cfg.overrides else base
         self.residual = cfg.action_type == "residual"
         n_act = 6 if cfg.action_type == "six" else 2
-        extra = {"previous_action": n_act, "speed_ahead": len(LOOKAHEAD_M)}
+        extra = {"previous_action": n_act, "speed_ahead": len(LOOKAHEAD_M), "error_integrals": 2}
         n_obs = OBS_SIZE + 2 * self.residual + sum(extra[k] for k in cfg.observation_extras)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-10.0, 10.0, shape=(n_obs,), dtype=np.float32)
@@ -193,6 +202,7 @@ class CourseFollowingEnv(gym.Env):
             self._noise_rng = np.random.default_rng(int(rng.integers(0, 2**31 - 1)))
         self._substeps = max(1, round(1.0 / (cfg.control_rate * self.sim.dt)))
         self._prev_action = np.zeros(self.action_space.shape, dtype=np.float32)
+        self._integrals = np.zeros(2)
         self.monitor = RunMonitor(
             self.navigator, self.target_length, cfg.max_episode_time, check_every=None
         )  # the step checks the state itself, before the reward
@@ -325,6 +335,9 @@ class CourseFollowingEnv(gym.Env):
             "terminal": 0.0,
         }
         self._prev_action = a
+        errors = (target - gained / dt, e.cross_track)
+        self._integrals = np.clip(self._integrals + np.multiply(errors, dt), -INTEGRAL_LIMITS,
+                                  INTEGRAL_LIMITS)  # fmt: skip
         # the same end conditions as ``skidsteer run`` (completed, rollover, left the course,
         # stuck), the time limit being a truncation
         ended = self.monitor(sim)
@@ -443,6 +456,8 @@ class CourseFollowingEnv(gym.Env):
         """An ``observation_extras`` entry, scaled (see the module docstring)."""
         if name == "previous_action":
             return self._prev_action.astype(float)
+        if name == "error_integrals":
+            return self._integrals / INTEGRAL_LIMITS
         s = self.navigator.errors.s + self._lookahead
         return np.array([self.path.speed_at(float(x), self.target_speed) for x in s]) / 25.0
 

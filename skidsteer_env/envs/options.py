@@ -29,7 +29,7 @@ MAX_REWARD_WEIGHT = 1000.0
 MAX_RANDOMISATION = 0.9
 RENDER_SIZE = (16, 4096)  # pixels, each side
 MAX_OBSERVATION_NOISE = 1.0  # standard deviation, in the observation's scaled units
-OBSERVATION_EXTRAS = ("previous_action", "speed_ahead")  # optional observation entries
+OBSERVATION_EXTRAS = ("previous_action", "speed_ahead", "error_integrals")  # optional entries
 
 
 @dataclass(frozen=True)
