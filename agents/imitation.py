@@ -15,7 +15,13 @@ that by labelling the states the learner itself visits:
 * every visited state is labelled with the expert's action there (:class:`ExpertLabels`: the
   navigator in the worker, queried once per step, so its integrators follow the states seen);
 * the learner's mean action is fitted to all labels so far (mean squared error, ``epochs`` over
-  the aggregate, Adam at ``learning_rate``).
+  the aggregate, Adam at ``learning_rate``);
+* with ``mirror``, each labelled state also enters the aggregate as its left-right mirror image
+  with the mirrored label (``CourseFollowingEnv.mirror_maps``: the vehicle and the navigator are
+  symmetric). A clone fitted to one side's states only keeps a small left-right bias, which
+  on a straight holds the vehicle a few centimetres off the path; with both images its fit
+  error has no preferred side (Yu, Turk and Liu 2018, "Learning Symmetric and Low-Energy
+  Locomotion", ACM TOG 37(4), train with the same symmetry).
 
 The navigator needs the simulator state, not only the observation, and keeps two integrators,
 so the clone is an approximation; ``imitation.json`` records how close (``label_rmse``, in
@@ -39,6 +45,9 @@ import numpy as np
 from agents.policies import NavigatorPolicy
 from agents.settings import section_from_mapping
 from skidsteer_env.envs.options import number, whole_number
+from skidsteer_env.errors import ConfigError
+
+Mirror = tuple[np.ndarray, np.ndarray, np.ndarray]  # CourseFollowingEnv.mirror_maps()
 
 
 @dataclass(frozen=True)
@@ -53,6 +62,7 @@ class ImitationConfig:
     learning_rate: float = 1e-3
     log_std: float = -2.0  # PPO's exploration after cloning: std 0.14 of the torque range
     critic_epochs: int = 10  # passes over the collected returns before PPO starts
+    mirror: bool = False  # add each state's left-right mirror image (and label) to the fit
 
     def __post_init__(self) -> None:
         whole_number("imitation.rounds", self.rounds, 1, 100)
@@ -63,6 +73,8 @@ class ImitationConfig:
         number("imitation.learning_rate", self.learning_rate, 0.0, 1.0, lo_open=True)
         number("imitation.log_std", self.log_std, -10.0, 2.0)
         whole_number("imitation.critic_epochs", self.critic_epochs, 0, 10_000)
+        if not isinstance(self.mirror, bool):
+            raise ConfigError("train.py", "imitation.mirror", repr(self.mirror), "true or false")
 
     @classmethod
     def from_mapping(cls, data: Any) -> ImitationConfig:
@@ -195,11 +207,22 @@ def label_rmse(model: Any, obs: np.ndarray, labels: np.ndarray) -> float:
     return float(np.sqrt(np.mean((action - labels) ** 2)))
 
 
-def dagger(model: Any, venv: Any, cfg: ImitationConfig, seed: int) -> dict[str, Any]:
+def mirrored(batch: tuple[np.ndarray, np.ndarray, np.ndarray], maps: Mirror):
+    """``batch`` (raw observations, labels, returns) followed by its mirror images (the
+    returns are the same: the task is symmetric)."""
+    obs, labels, returns = batch
+    perm, sign, action_perm = maps
+    states = np.concatenate([obs, obs[:, perm] * sign]).astype(obs.dtype)
+    return states, np.concatenate([labels, labels[:, action_perm]]), np.tile(returns, 2)
+
+
+def dagger(model: Any, venv: Any, cfg: ImitationConfig, seed: int,
+           mirror: Mirror | None = None) -> dict[str, Any]:  # fmt: skip
     """Run the DAgger rounds on ``model`` (an SB3 PPO with a Gaussian policy) through ``venv``
     (VecNormalize over :class:`ExpertLabels` workers), fit its critic and set its exploration;
     returns the record (settings, per round: expert share, steps, label RMSE before and after
-    fitting, the fit's MSE; the critic's RMSE)."""
+    fitting, the fit's MSE; the critic's RMSE). ``mirror``: the environment's mirror maps, used
+    when ``cfg.mirror``."""
     import torch
 
     rng = np.random.default_rng(seed)
@@ -210,10 +233,11 @@ def dagger(model: Any, venv: Any, cfg: ImitationConfig, seed: int) -> dict[str, 
     for i in range(cfg.rounds):
         beta = cfg.beta**i
         batch = collect(model, venv, cfg.steps_per_round, beta, rng, gamma)
-        data.append(batch)
+        data.append(mirrored(batch, mirror) if cfg.mirror else batch)
         obs, labels, returns = (np.concatenate(part) for part in zip(*data, strict=True))
         normed = venv.normalize_obs(obs)
-        new = normed[-len(batch[0]) :]  # this round's states, the last rows
+        first = len(obs) - len(data[-1][0])  # this round's rows are the last ones
+        new = normed[first : first + len(batch[0])]  # the states seen (not their mirrors)
         before = label_rmse(model, new, batch[1])
         mse = fit_actor(policy, normed, labels, cfg, rng)
         after = label_rmse(model, new, batch[1])

@@ -364,3 +364,47 @@ def test_error_integrals_sum_the_speed_and_lateral_errors_until_their_limits():
     obs, _ = env.reset(seed=1)
     assert np.all(obs[-2:] == 0.0)
     env.close()
+
+
+def _mirrored_starts(**kwargs):
+    """Two environments on the flat straight, the second started as the mirror image of the
+    first (0.4 m left and 3 deg to the left, and the same to the right), at 3 m/s."""
+    import math
+
+    envs = [gym.make(ENV_ID, course="flat", target_speed=5.0, max_distance=200.0, **kwargs)
+            for _ in range(2)]  # fmt: skip
+    for env, side in zip(envs, (1.0, -1.0), strict=True):
+        env.reset(seed=0)
+        u = env.unwrapped
+        x, y, yaw = u.course.start_pose()
+        lateral, turn = 0.4 * side, math.radians(3.0) * side
+        u.sim.reset(seed=1, x=x - math.sin(yaw) * lateral, y=y + math.cos(yaw) * lateral,
+                    yaw=yaw + turn, speed=3.0)  # fmt: skip
+        u._update_tracking()
+        u._s_prev = u.navigator.errors.s
+    return envs
+
+
+def test_the_mirror_of_a_drive_is_the_drive_from_the_mirrored_start():
+    """The navigator steering back to the path from a start 0.4 m and 3 deg to the left and
+    from its mirror image to the right: at every step its actions and the observations are
+    each other's mirror images (``mirror_maps``; the simulator is symmetric to rounding)."""
+    extras = ["previous_action", "speed_ahead", "error_integrals"]
+    left, right = _mirrored_starts(observation_extras=extras)
+    perm, sign, action_perm = left.unwrapped.mirror_maps()
+    drivers = NavigatorPolicy(left), NavigatorPolicy(right)
+    obs = [left.unwrapped._observation(), right.unwrapped._observation()]
+    seen = []
+    for k in range(80):
+        start = np.array([k == 0])
+        a_left = drivers[0].predict(obs[0], episode_start=start)[0]
+        a_right = drivers[1].predict(obs[1], episode_start=start)[0]
+        seen.append((obs[0][perm] * sign, obs[1], a_left[action_perm], a_right))
+        obs = [left.step(a_left)[0], right.step(a_right)[0]]
+    mirrored, actual, a_mirrored, a_actual = (np.array(x) for x in zip(*seen, strict=True))
+    span = np.ptp(actual, axis=0) + 1e-3
+    assert np.max(np.abs(mirrored - actual) / span) < 1e-3
+    assert np.max(np.abs(a_mirrored - a_actual)) < 1e-3 * np.ptp(a_actual)
+    assert np.ptp(actual[:, 7]) > 0.05  # the lateral error did change: a real manoeuvre
+    left.close()
+    right.close()

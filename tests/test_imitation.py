@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import skidsteer_env  # noqa: F401  (registers the environment)
-from agents.imitation import ExpertLabels, ImitationConfig, discounted_returns
+from agents.imitation import ExpertLabels, ImitationConfig, discounted_returns, mirrored
 from agents.policies import NavigatorPolicy
 from skidsteer_env.envs import ENV_ID
 from skidsteer_env.errors import ConfigError
@@ -53,7 +53,7 @@ def test_driving_by_the_expert_labels_is_driving_by_the_navigator():
 
 @pytest.mark.parametrize(("data", "fragment"), [
     ({"rounds": 0}, "imitation.rounds"), ({"beta": 1.5}, "imitation.beta"),
-    ({"epoch": 3}, "imitation.epoch"), ([1], "imitation"),
+    ({"epoch": 3}, "imitation.epoch"), ([1], "imitation"), ({"mirror": "yes"}, "imitation.mirror"),
 ])  # fmt: skip
 def test_bad_imitation_settings_are_named(data, fragment):
     with pytest.raises(ConfigError, match=fragment):
@@ -86,7 +86,23 @@ def _navigator_states(env_kwargs: dict, steps: int) -> tuple[np.ndarray, np.ndar
     return np.array(seen), np.array(labels)
 
 
-def test_dagger_clones_the_navigator_on_a_course_it_never_saw(tmp_path):
+def test_mirrored_labels_are_the_mirror_images_of_the_states_and_actions():
+    env = gym.make(ENV_ID, **PURE)
+    maps = env.unwrapped.mirror_maps()
+    obs, _ = env.reset(seed=2)
+    for _ in range(15):
+        obs = env.step(np.array([0.6, 0.2], dtype=np.float32))[0]  # turning right: asymmetric
+    env.close()
+    batch = (obs[None, :], np.array([[0.6, 0.2]], dtype=np.float32), np.array([3.0]))
+    (states, labels, returns), (perm, sign, _) = mirrored(batch, maps), maps
+    assert states.shape == (2, obs.size) and returns.tolist() == [3.0, 3.0]
+    assert labels[1].tolist() == pytest.approx([0.2, 0.6])
+    assert not np.allclose(states[0], states[1])
+    np.testing.assert_allclose(states[1][perm] * sign, states[0], rtol=1e-6)  # an involution
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_dagger_clones_the_navigator_on_a_course_it_never_saw(tmp_path, mirror):
     import train
     from agents.policies import SB3Policy
 
@@ -94,7 +110,8 @@ def test_dagger_clones_the_navigator_on_a_course_it_never_saw(tmp_path):
             "--total-timesteps", "64", "--out", str(tmp_path), "--no-progress",
             "--set", "n_steps=64", "--set", "batch_size=32", "--set", "eval_freq=100000",
             "--set", "env.random_length=60.0", "--set", "imitation.rounds=2",
-            "--set", "imitation.steps_per_round=800", "--set", "imitation.epochs=20"]  # fmt: skip
+            "--set", "imitation.steps_per_round=800", "--set", "imitation.epochs=20",
+            "--set", f"imitation.mirror={str(mirror).lower()}"]  # fmt: skip
     assert train.main(args) == 0
     record = json.loads((tmp_path / "imitation.json").read_text())
     assert [r["expert_share"] for r in record["rounds"]] == [1.0, 0.5]

@@ -32,6 +32,14 @@ state alone cannot remove a steady error whose cause it does not observe (a grad
 a mass other than the nominal; Astrom and Murray 2008, "Feedback Systems", Ch. 10). They
 start at zero at each reset and, as the other extras, are free of ``observation_noise``.
 
+Mirror symmetry: the vehicle and the task are symmetric about the vehicle's x-z plane, so
+the mirror image of a state is as valid a state, and the navigator's action there is the mirror
+of its action (:meth:`CourseFollowingEnv.mirror_maps`: lateral velocity, yaw and roll rates,
+roll, the lateral and heading errors, the look-ahead points' y and the lateral error integral
+change sign; left and right wheels, torques and actions swap). Imitation can double its labels
+with it (``agents.imitation``: Yu, Turk and Liu 2018, "Learning Symmetric and Low-Energy
+Locomotion", use the same symmetry to train policies without a left-right bias).
+
 ``observation_noise`` (default 0): Gaussian noise of that standard deviation (in the scaled units
 above) on entries 0-26, the sensed ones, drawn from a generator seeded at each reset (the same
 seed, the same noise); the navigator and the residual's navigator torques read the simulator
@@ -460,6 +468,32 @@ class CourseFollowingEnv(gym.Env):
             return self._integrals / INTEGRAL_LIMITS
         s = self.navigator.errors.s + self._lookahead
         return np.array([self.path.speed_at(float(x), self.target_speed) for x in s]) / 25.0
+
+    def mirror_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The left-right mirror image of an observation and an action: ``obs[..., perm] *
+        sign`` and ``action[..., action_perm]`` (see "Mirror symmetry" in the module docs).
+        Shapes (n_obs,), (n_obs,), (n_act,)."""
+        n_act = self.action_space.shape[0]
+        action_perm = np.r_[3:6, 0:3] if n_act == 6 else np.array([1, 0])
+        perm = list(range(self.observation_space.shape[0]))
+        sign = np.ones(len(perm))
+        lateral = [1, 2, 3, 5, 7, 8, *range(10, 19, 2)]  # v_y, r, roll, roll rate, errors, y
+        sign[lateral] = -1.0
+        perm[20:26] = [23, 24, 25, 20, 21, 22]  # wheel speeds, left and right sides swapped
+        n = OBS_SIZE
+        if self.residual:
+            perm[n : n + 2] = [n + 1, n]
+            n += 2
+        for name in self.config.observation_extras:
+            if name == "previous_action":
+                perm[n : n + n_act] = list(n + action_perm)
+                n += n_act
+            elif name == "speed_ahead":
+                n += len(LOOKAHEAD_M)
+            else:  # error_integrals: speed, lateral
+                sign[n + 1] = -1.0
+                n += 2
+        return np.array(perm), sign, action_perm
 
     def _info(self, terms: dict[str, float], outcome: str | None = None) -> dict[str, Any]:
         e, st = self.navigator.errors, self.sim.state
