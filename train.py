@@ -14,7 +14,8 @@ courses' difficulty as training goes (``agents/curriculum.py``; ``agents/ppo_pur
 before PPO (``agents/imitation.py``; ``agents/ppo_pure_dagger.yaml``): the cloned policy is saved
 as ``imitation_model.zip`` (with ``imitation_model_vecnormalize.pkl``) and the rounds in
 ``imitation.json``. ``init_from: MODEL.zip`` starts a new run from that model's weights and
-statistics with this run's settings, ``init_log_std`` its exploration (``agents/warm_start.py``).
+statistics with this run's settings, ``init_log_std`` its exploration (``agents/warm_start.py``);
+as the imitation rounds, it is not repeated when the run is resumed.
 Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnormalize.pkl``
 (its normalisation statistics), ``best_model.zip`` and ``best_model_vecnormalize.pkl`` (once an
 evaluation has run; the statistics it was evaluated with), ``curriculum.json`` (with a
@@ -205,7 +206,7 @@ def main(argv: list[str] | None = None) -> int:
         imitation = None if args.resume else _imitation(cfg)
         if args.resume:
             _check_resume(Path(args.resume), cfg["normalize"], args.total_timesteps)
-        start = warm_start(cfg, resume=args.resume is not None)
+        start = None if args.resume else warm_start(cfg)  # a resumed run has its weights
     except (SkidSteerError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

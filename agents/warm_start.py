@@ -8,7 +8,8 @@ must have this run's algorithm, observation and action shapes and ``net_arch``; 
 normalisation statistics (``agents.policies.normalisation_stats``) come with it when the run
 normalises. ``init_log_std`` (PPO only) sets the policy's log standard deviation afterwards:
 the exploration noise a fine-tune starts with (the model's own, learned one, if unset).
-Everything is checked before the run writes anything.
+Everything is checked before the run writes anything. A resumed run (``--resume``, the same
+command) continues from its checkpoint and does not start from ``init_from`` again.
 """
 
 from __future__ import annotations
@@ -64,16 +65,14 @@ class WarmStart:
                 model.policy.log_std.fill_(self.log_std)
 
 
-def warm_start(cfg: dict[str, Any], resume: bool) -> WarmStart | None:
-    """The checked ``init_from`` start of a run with settings ``cfg``, or None without one."""
+def warm_start(cfg: dict[str, Any]) -> WarmStart | None:
+    """The checked ``init_from`` start of a new run with settings ``cfg``, or None without one
+    (a resumed run has its weights: ``train.py`` does not call this then)."""
     log_std = cfg.get("init_log_std")
     if cfg.get("init_from") is None:
         if log_std is not None:
             raise ConfigError("train.py", "init_log_std", repr(log_std), "with init_from only")
         return None
-    if resume:
-        allowed = "one of them (--resume continues a run, init_from starts one)"
-        raise ConfigError("train.py", "init_from", "set with --resume", allowed)
     if cfg.get("imitation") is not None:
         raise ConfigError("train.py", "init_from", "set with an imitation section",
                           "one start for the policy: init_from or imitation")  # fmt: skip

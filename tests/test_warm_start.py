@@ -59,10 +59,23 @@ def test_a_warm_start_has_the_saved_weights_and_statistics_and_its_own_settings(
     assert end == pytest.approx(start + 64, abs=1.0)
 
 
+def test_a_warm_started_run_resumes_with_its_own_command(saved, tmp_path):
+    """The same command with --resume continues from the checkpoint (not from init_from)."""
+    import train
+
+    args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
+            "--set", f"init_from={saved}", "--set", "checkpoint_freq=64"]  # fmt: skip
+    assert train.main(args) == 0
+    checkpoint = tmp_path / "checkpoints" / "rl_model_64_steps.zip"
+    assert train.main([*args, "--total-timesteps", "128", "--resume", str(checkpoint)]) == 0
+    from stable_baselines3 import PPO
+
+    assert PPO.load(tmp_path / "final_model.zip").num_timesteps == 128
+
+
 @pytest.mark.parametrize(
     ("extra", "fragment"),
     [
-        (["--resume", "{saved}"], "init_from: set with --resume"),
         (["--set", "env.observation_extras=[previous_action]"], "observations of shape"),
         (["--set", "env.action_type=six"], "actions of shape"),
         (["--set", "net_arch=[32]"], "net_arch"),
@@ -77,7 +90,7 @@ def test_a_warm_start_that_cannot_fit_is_refused_before_anything_is_written(
     out = tmp_path / "o"
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(out),
             "--total-timesteps", "1000", "--set", f"init_from={saved}",
-            *(e.format(saved=saved) for e in extra)]  # fmt: skip
+            *extra]  # fmt: skip
     assert train.main(args) == 2
     assert fragment in capsys.readouterr().err
     assert not out.exists()
