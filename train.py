@@ -247,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     if start is not None:
         start.apply(model)
     if imitation is not None:
-        _imitate(model, venv, imitation, env_kwargs, out, args.seed)
+        _imitate(model, venv, imitation, out, args.seed)
     every = max(1, cfg["eval_freq"] // args.n_envs)
 
     class SyncNorm(EvalCallback):
@@ -329,18 +329,12 @@ def _imitation(cfg: dict[str, Any]):
     return ImitationConfig.from_mapping(cfg["imitation"])
 
 
-def _imitate(model, venv, imitation, env_kwargs: dict[str, Any], out: Path, seed: int) -> None:
+def _imitate(model, venv, imitation, out: Path, seed: int) -> None:
     """DAgger before PPO: the cloned model and its statistics, and the record of the rounds."""
-    import gymnasium as gym
-
     from agents.imitation import dagger
-    from skidsteer_env.envs import ENV_ID
 
-    mirror = None
-    if imitation.mirror:  # the observation layout of the workers' environments
-        env = gym.make(ENV_ID, **env_kwargs)
-        mirror = env.unwrapped.mirror_maps()
-        env.close()
+    # the workers' own layout of observations and actions
+    mirror = venv.env_method("mirror_maps", indices=0)[0] if imitation.mirror else None
     write_json(out / "imitation.json", dagger(model, venv, imitation, seed, mirror))
     model.save(out / "imitation_model.zip")
     with atomic_path(out / "imitation_model_vecnormalize.pkl") as tmp:

@@ -49,7 +49,6 @@ def check_saved_model(flag: str, path: Path, normalize: bool) -> int:
 class WarmStart:
     """The checked start: the saved model, where its statistics are, and the log std to set."""
 
-    path: Path
     model: Any  # the loaded SB3 model
     stats: Path | None
     log_std: float | None
@@ -85,7 +84,7 @@ def warm_start(cfg: dict[str, Any]) -> WarmStart | None:
     saved = _load(cfg["algo"], path)
     _check_compatible(saved, cfg, path)
     stats = normalisation_stats(path) if cfg["normalize"] else None
-    return WarmStart(path, saved, stats, log_std)
+    return WarmStart(saved, stats, log_std)
 
 
 def _load(algo: str, path: Path) -> Any:
