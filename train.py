@@ -84,8 +84,8 @@ def settings(args: argparse.Namespace) -> dict[str, Any]:
     return cfg
 
 
-def make_env(env_kwargs: dict[str, Any], seed: int, rank: int, expert: bool = False):
-    """A worker's environment; ``expert``: with the navigator's labels (``ExpertLabels``)."""
+def make_env(env_kwargs: dict[str, Any], seed: int, rank: int, expert: str | None = None):
+    """A worker's environment; ``expert``: with that navigator's labels (``ExpertLabels``)."""
 
     def thunk():
         import gymnasium as gym
@@ -97,7 +97,7 @@ def make_env(env_kwargs: dict[str, Any], seed: int, rank: int, expert: bool = Fa
         if expert:
             from agents.imitation import ExpertLabels
 
-            env = ExpertLabels(env)
+            env = ExpertLabels(env, expert)
         env = Monitor(env)
         env.reset(seed=seed + 1000 * rank)
         return env
@@ -226,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
     from skidsteer_env.envs.vector import CheckedSubprocVecEnv
 
     env_kwargs = dict(cfg["env"])
-    makers = [make_env(env_kwargs, args.seed, k, expert=imitation is not None)
+    makers = [make_env(env_kwargs, args.seed, k, expert=imitation.expert if imitation else None)
               for k in range(args.n_envs)]  # fmt: skip
     if args.n_envs > 1:
         labels = [f"course={env_kwargs.get('course')}, seed {args.seed + 1000 * k}"

@@ -13,7 +13,10 @@ that by labelling the states the learner itself visits:
   with the mixed policy: each step, the expert's action with probability ``beta ** i`` (round 0:
   the expert alone), else the learner's deterministic action;
 * every visited state is labelled with the expert's action there (:class:`ExpertLabels`: the
-  navigator in the worker, queried once per step, so its integrators follow the states seen);
+  navigator in the worker, queried once per step, so its integrators follow the states seen;
+  ``expert``: the navigator's settings as a policy name, e.g. ``navigator:slip_limit=0.25``
+  for the navigator with traction control, which keeps out of the soft-soil yaw limit cycle
+  the paper's navigator can fall into, ``skidsteer_env.control.navigator``);
 * the learner's mean action is fitted to all labels so far (mean squared error, ``epochs`` over
   the aggregate, Adam at ``learning_rate``);
 * with ``mirror``, each labelled state also enters the aggregate as its left-right mirror image
@@ -42,7 +45,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.policies import NavigatorPolicy
+from agents.policies import NavigatorPolicy, navigator_config
 from agents.settings import section_from_mapping
 from skidsteer_env.envs.options import number, whole_number
 from skidsteer_env.errors import ConfigError
@@ -63,6 +66,7 @@ class ImitationConfig:
     log_std: float = -2.0  # PPO's exploration after cloning: std 0.14 of the torque range
     critic_epochs: int = 10  # passes over the collected returns before PPO starts
     mirror: bool = False  # add each state's left-right mirror image (and label) to the fit
+    expert: str = "navigator"  # the expert: navigator[:KEY=VALUE,...] (agents.policies)
 
     def __post_init__(self) -> None:
         whole_number("imitation.rounds", self.rounds, 1, 100)
@@ -75,6 +79,10 @@ class ImitationConfig:
         whole_number("imitation.critic_epochs", self.critic_epochs, 0, 10_000)
         if not isinstance(self.mirror, bool):
             raise ConfigError("train.py", "imitation.mirror", repr(self.mirror), "true or false")
+        if not isinstance(self.expert, str):
+            raise ConfigError("train.py", "imitation.expert", repr(self.expert),
+                              "navigator[:KEY=VALUE,...]")  # fmt: skip
+        navigator_config(self.expert)
 
     @classmethod
     def from_mapping(cls, data: Any) -> ImitationConfig:
@@ -84,11 +92,12 @@ class ImitationConfig:
 
 class ExpertLabels(gym.Wrapper):
     """Adds ``expert_action()``: the navigator's action for the environment's current state, in
-    the environment's action space (one call per step: the navigator's integrators advance)."""
+    the environment's action space (one call per step: the navigator's integrators advance);
+    ``expert``: the navigator's policy name (``navigator[:KEY=VALUE,...]``)."""
 
-    def __init__(self, env: gym.Env) -> None:
+    def __init__(self, env: gym.Env, expert: str = "navigator") -> None:
         super().__init__(env)
-        self.expert = NavigatorPolicy(env)
+        self.expert = NavigatorPolicy(env, navigator_config(expert))
         self._new_episode = True
 
     def reset(self, **kwargs: Any):

@@ -4,6 +4,9 @@
 the environment's action space: it reads the vehicle state and path from the environment it is
 bound to (it needs more than the observation), computes left/right wheel torques and scales them
 to [-1, 1]. :func:`load_policy` turns ``"navigator"`` or a saved SB3 model into a policy.
+``"navigator:KEY=VALUE,..."`` is the navigator with other settings
+(:class:`~skidsteer_env.config.navigator.NavigatorConfig` keys, e.g.
+``navigator:slip_limit=0.25`` for traction control): :func:`navigator_config`.
 """
 
 from __future__ import annotations
@@ -14,22 +17,56 @@ from typing import Any
 
 import numpy as np
 
+from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.control.navigator import Navigator
+from skidsteer_env.errors import ConfigError
 from skidsteer_env.vehicle.wheels import WHEELS
+
+NAVIGATOR = "navigator"
+
+
+def is_navigator(policy: str) -> bool:
+    """True for ``"navigator"`` and ``"navigator:KEY=VALUE,..."``."""
+    return policy == NAVIGATOR or policy.startswith(NAVIGATOR + ":")
+
+
+def navigator_config(policy: str) -> NavigatorConfig:
+    """The settings of a navigator policy name: the defaults for ``"navigator"``, with the
+    overrides of ``"navigator:KEY=VALUE,..."`` (values read as YAML scalars: ``0.25``,
+    ``null``). A ConfigError names a malformed item or a bad key or value."""
+    if not is_navigator(policy):
+        raise ConfigError(policy, "policy", "not a navigator", "navigator[:KEY=VALUE,...]")
+    import yaml
+    from pydantic import ValidationError
+
+    overrides: dict[str, Any] = {}
+    for item in filter(None, policy[len(NAVIGATOR) + 1 :].split(",")):
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(policy, item, "not KEY=VALUE", "navigator:KEY=VALUE,...")
+        overrides[key.strip()] = yaml.safe_load(value)
+    try:
+        return NavigatorConfig(**overrides)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        key = ".".join(str(part) for part in err["loc"])
+        raise ConfigError(policy, key, err["msg"], "a NavigatorConfig setting") from None
 
 
 class NavigatorPolicy:
-    """The classical navigator as a policy for one (unwrapped) CourseFollowingEnv."""
+    """The classical navigator as a policy for one (unwrapped) CourseFollowingEnv, with the
+    settings ``config`` (None: the defaults, the paper's navigator)."""
 
-    def __init__(self, env: Any) -> None:
+    def __init__(self, env: Any, config: NavigatorConfig | None = None) -> None:
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
+        self.config = config
         self._nav: Navigator | None = None
         self._path = None
 
     def _navigator(self) -> Navigator:
         env = self.env
         if self._nav is None or self._path is not env.path:
-            self._nav = Navigator(env.path, env.sim.cfg, speed=env.target_speed)
+            self._nav = Navigator(env.path, env.sim.cfg, self.config, speed=env.target_speed)
             self._path = env.path
         return self._nav
 
@@ -128,10 +165,10 @@ class SB3Policy:
 
 
 def load_policy(name_or_path: str | os.PathLike, env: Any = None) -> NavigatorPolicy | SB3Policy:
-    """``"navigator"`` (bound to ``env``) or the path of a saved SB3 model (``env`` unused: make
-    the environment with the model's ``env_kwargs``)."""
-    if str(name_or_path) == "navigator":
+    """``"navigator"`` or ``"navigator:KEY=VALUE,..."`` (bound to ``env``) or the path of a
+    saved SB3 model (``env`` unused: make the environment with the model's ``env_kwargs``)."""
+    if is_navigator(str(name_or_path)):
         if env is None:
             raise ValueError("the navigator policy needs the environment it drives")
-        return NavigatorPolicy(env)
+        return NavigatorPolicy(env, navigator_config(str(name_or_path)))
     return SB3Policy(name_or_path)

@@ -650,8 +650,11 @@ def _bench_settings(args: argparse.Namespace):
 
 
 def _check_policy(policy: str) -> None:
-    """``navigator`` or a loadable SB3 model file (a ConfigError otherwise)."""
-    if policy == "navigator":
+    """``navigator[:KEY=VALUE,...]`` or a loadable SB3 model file (a ConfigError otherwise)."""
+    from agents.policies import is_navigator, navigator_config
+
+    if is_navigator(policy):
+        navigator_config(policy)
         return
     if not Path(policy).is_file():
         raise ConfigError(policy, "--policy", "no such policy", "navigator, or a saved model file")

@@ -12,7 +12,8 @@ import pytest
 
 import skidsteer_env  # noqa: F401  (registers the environment)
 from agents.imitation import ExpertLabels, ImitationConfig, discounted_returns, mirrored
-from agents.policies import NavigatorPolicy
+from agents.policies import NavigatorPolicy, navigator_config
+from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.envs import ENV_ID
 from skidsteer_env.errors import ConfigError
 
@@ -51,9 +52,29 @@ def test_driving_by_the_expert_labels_is_driving_by_the_navigator():
     assert len(by_labels) > 10 and by_labels == by_navigator
 
 
+def test_an_expert_named_with_settings_drives_with_them():
+    """``navigator:KEY=VALUE`` labels come from a navigator with those settings: the same
+    drive as that navigator, and another drive than the default's."""
+    name = "navigator:slip_limit=0.3,slip_speed_floor=0.5,speed_kp=2"
+    labelled = ExpertLabels(gym.make(ENV_ID, **PURE), name)
+    assert labelled.expert.config == NavigatorConfig(slip_limit=0.3, slip_speed_floor=0.5,
+                                                     speed_kp=2.0)  # fmt: skip
+    plain = gym.make(ENV_ID, **PURE)
+    navigator = NavigatorPolicy(plain, navigator_config(name))
+    starts = iter([True] + [False] * 100)
+    by_labels = _positions(labelled, labelled.expert_action)
+    by_navigator = _positions(
+        plain, lambda: navigator.predict(None, episode_start=np.array([next(starts)]))[0]
+    )
+    default = ExpertLabels(gym.make(ENV_ID, **PURE))
+    assert by_labels == by_navigator and by_labels != _positions(default, default.expert_action)
+
+
 @pytest.mark.parametrize(("data", "fragment"), [
     ({"rounds": 0}, "imitation.rounds"), ({"beta": 1.5}, "imitation.beta"),
     ({"epoch": 3}, "imitation.epoch"), ([1], "imitation"), ({"mirror": "yes"}, "imitation.mirror"),
+    ({"expert": 3}, "imitation.expert"), ({"expert": "navigator:slip_limt=0.5"}, "slip_limt"),
+    ({"expert": "navigator:slip_limit=1.5"}, "slip_limit"), ({"expert": "pilot"}, "navigator"),
 ])  # fmt: skip
 def test_bad_imitation_settings_are_named(data, fragment):
     with pytest.raises(ConfigError, match=fragment):

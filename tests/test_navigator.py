@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from skidsteer_env.config import load_vehicle
+from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.control.navigator import Navigator
 from skidsteer_env.control.path import Path
 from skidsteer_env.sim import Simulator
@@ -91,3 +94,67 @@ def test_navigator_on_a_closed_loop_starts_at_the_start(prototype):
         nav.command(sim.state, 0.1)
     assert nav.errors.s < 1.0
     assert not nav.done
+
+
+def _state(v: float, yaw_rate: float, left: float, right: float) -> SimpleNamespace:
+    """A vehicle state with forward speed ``v`` (m/s), ``yaw_rate`` (rad/s) and the wheels of
+    each side turning at the surface speeds ``left``, ``right`` (m/s)."""
+    radius = load_vehicle("prototype").tire.radius
+    wheels = np.where(WHEELS.left, left, right) / radius
+    body_velocity, body_rates = np.array([v, 0.0, 0.0]), np.array([0.0, 0.0, yaw_rate])
+    return SimpleNamespace(velocity_body=body_velocity, omega_body=body_rates, wheel_speed=wheels)
+
+
+def test_traction_control_cuts_only_a_side_that_slips_past_its_limit(prototype):
+    cfg = NavigatorConfig(slip_limit=0.5, slip_speed_floor=2.0, slip_gain=0.2)
+    nav = Navigator(_l_path(), prototype, cfg, speed=5.0)
+    top = nav.max_torque
+    drive = np.array([0.5, 0.5]) * top
+    # driving at 4 m/s: slip speed allowed 0.5 / 0.5 x 4 + 2 = 6 m/s; the left side slips 8
+    out = nav.traction_limited(drive, _state(4.0, 0.0, 12.0, 4.0))
+    np.testing.assert_allclose(out, [0.5 * top - 0.2 * top * 2.0, 0.5 * top])
+    # a gross spin cuts the side to zero, never to a reverse torque
+    np.testing.assert_allclose(nav.traction_limited(drive, _state(4.0, 0.0, 30.0, 4.0)),
+                               [0.0, 0.5 * top])  # fmt: skip
+    # braking at 5 m/s: a wheel skid of 0.5 x 5 + 2 = 4.5 m/s is allowed; locked wheels slip 5
+    brake = np.array([-0.5, -0.5]) * top
+    np.testing.assert_allclose(nav.traction_limited(brake, _state(5.0, 0.0, 0.0, 5.0)),
+                               [-0.5 * top + 0.2 * top * 0.5, -0.5 * top])  # fmt: skip
+    # a torque against the slip reduces it and is left alone
+    np.testing.assert_allclose(nav.traction_limited(brake, _state(4.0, 0.0, 12.0, 4.0)), brake)
+    # the side's own ground speed counts: turning left at 0.5 rad/s the right side moves faster
+    half_track = 0.5 * nav.track
+    turning = _state(4.0, 0.5, 4.0 - 0.5 * half_track, 4.0 + 0.5 * half_track + 5.0)
+    np.testing.assert_allclose(nav.traction_limited(drive, turning), drive)
+    # mirror image: the sides swap
+    mirrored = nav.traction_limited(drive[::-1], _state(4.0, 0.0, 4.0, 12.0))
+    np.testing.assert_allclose(mirrored, out[::-1])
+
+
+def test_traction_control_saves_the_energy_a_clay_launch_spins_away(prototype):
+    """From rest on clay the paper's navigator asks for more torque than the soil carries and
+    its wheels spin near slip 1; traction control drives on with far less wheel work per metre."""
+    path = Path(np.c_[np.linspace(0, 200, 201), np.zeros(201)])
+    result = {}
+    for limit in (None, 0.5):
+        with Simulator(prototype, terrain="clay", overrides={"power": None}) as sim:
+            nav = Navigator(path, sim.cfg, NavigatorConfig(slip_limit=limit), speed=6.0)
+            sim.reset()
+            every = round(1.0 / (nav.cfg.control_rate * sim.dt))
+            work, slips = [0.0], []
+
+            def controller(s, nav=nav, work=work, slips=slips, dt=every * sim.dt):
+                cmd = nav(s)
+                work[0] += float(np.dot(cmd.wheel_torque, s.state.wheel_speed)) * dt
+                surface = s.state.wheel_speed.max() * s.cfg.tire.radius
+                if s.time > 1.0:
+                    slips.append(1.0 - s.state.velocity_body[0] / surface)
+                return cmd
+
+            sim.run(8.0, controller, control_every=every)
+            x = float(sim.state.position[0])
+            result[limit] = (work[0] / x, float(np.mean(slips)), x)
+    (free_work, free_slip, free_x), (tc_work, tc_slip, tc_x) = result[None], result[0.5]
+    assert free_slip > 0.3 and tc_slip < 0.75 * free_slip
+    assert tc_work < 0.5 * free_work  # J per m of wheel work
+    assert tc_x > 0.7 * free_x  # it still drives off

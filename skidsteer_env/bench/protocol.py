@@ -117,16 +117,17 @@ def make_env(task: Task, settings: Settings):
     import gymnasium as gym
 
     import skidsteer_env  # noqa: F401  (registers the environment in a worker)
-    from agents import NavigatorPolicy
+    from agents.policies import NavigatorPolicy, is_navigator, navigator_config
 
-    model = None if task.policy == REFERENCE else _model(task.policy)
+    navigator = is_navigator(task.policy)
+    model = None if navigator else _model(task.policy)
     length = course_length(task.course, settings.max_distance)
     env = gym.make(
         "SkidSteer/CourseFollowing-v0", course=task.course, max_distance=settings.max_distance,
         max_episode_time=time_limit(task.course, length), **settings.env_options(),
         **(model.env_kwargs if model is not None else {}),
     )  # fmt: skip
-    return env, model or NavigatorPolicy(env)
+    return env, model or NavigatorPolicy(env, navigator_config(task.policy))
 
 
 def run_task(

@@ -13,6 +13,9 @@ class NavigatorConfig(Section):
     Look-ahead distance L = max(lookahead_min, lookahead_time * v). The desired yaw rate is
     r* = 2 v sin(alpha) / L (alpha: bearing of the look-ahead point in the body frame), which
     closes body-fixed lateral and heading error together. Outputs are left/right wheel torques.
+
+    ``slip_limit`` (default None: off, the prototype's navigator) switches on traction control:
+    a side whose wheels slip past it has its torque cut (see ``Navigator.traction_limited``).
     """
 
     lookahead_min: float = Field(4.0, gt=0, description="m")
@@ -36,3 +39,12 @@ class NavigatorConfig(Section):
         0.05, ge=0, description="first-order smoothing of the torque commands, s"
     )
     control_rate: float = Field(20.0, gt=0, le=500, description="Hz")
+    slip_limit: float | None = Field(
+        None, gt=0, lt=1, description="traction control: largest slip ratio of a side, or None"
+    )
+    slip_speed_floor: float = Field(
+        2.0, ge=0, description="traction control: slip speed always allowed, m/s"
+    )
+    slip_gain: float = Field(
+        0.2, gt=0, description="traction control: torque cut per m/s of excess slip, of max"
+    )

@@ -7,6 +7,16 @@ frame; Coulter 1992), tracked by a PI loop on yaw rate that outputs a yaw moment
 loop on forward speed with a resistance feed-forward that outputs a longitudinal force. The
 force and moment become left and right wheel torques (skid steering: M_z = (F_R - F_L) b / 2),
 smoothed by a first-order filter so the commands do not chatter.
+
+Traction control (``slip_limit``, off by default): on soft soil a side's torque beyond what the
+soil can carry spins its wheels up (slip ratio i = 1 - v / (omega R) towards 1), which costs
+energy and, through combined slip, the side's lateral force (Wong 2008, "Theory of Ground
+Vehicles", Sec. 2.4 and 6.1). The yaw-rate loop then works through a lag and can fall into a
+limit cycle, one side spinning after the other. Each side's slip speed, its wheels' mean
+surface speed less the ground speed of that side (v -+ r b / 2), is held under
+i / (1 - i) |v_side| + floor, the slip speed at the ratio ``slip_limit`` (braking: i |v_side| +
+floor): the excess cuts the side's torque by ``slip_gain`` x max torque per m/s, never past
+zero. While it cuts, the PI integrators hold.
 """
 
 from __future__ import annotations
@@ -62,6 +72,7 @@ class Navigator:
         self.rolling = vehicle.tire.rolling_resistance * vehicle.total_mass * gravity
         self.aero_k = 0.5 * vehicle.aero.air_density * vehicle.aero.cd_a
         self.max_torque = vehicle.drive.max_wheel_torque
+        self._sides = (WHEELS.left, WHEELS.right)
         self.max_curvature = np.abs(path.curvature())
         load = vehicle.total_mass * gravity / 6.0
         lat = vehicle.tire.force_slip.lateral.nominal
@@ -104,6 +115,24 @@ class Navigator:
             np.sum(self._ff_x * self._ff_sliding * np.tanh(arg))
         )
 
+    def traction_limited(self, torque: np.ndarray, state) -> np.ndarray:
+        """The (left, right) torques, N m, cut where a side slips past ``slip_limit`` (module
+        docstring); ``state``: the :class:`VehicleState`."""
+        cfg = self.cfg
+        i = float(cfg.slip_limit)
+        v, r = float(state.velocity_body[0]), float(state.omega_body[2])
+        ground = (v - 0.5 * r * self.track, v + 0.5 * r * self.track)  # left, right side
+        out = torque.copy()
+        for k, (side, v_side) in enumerate(zip(self._sides, ground, strict=True)):
+            slip = float(np.mean(state.wheel_speed[side])) * self.radius - v_side
+            if slip * torque[k] <= 0.0:
+                continue  # the torque works against the slip: it reduces it
+            driving = slip * v_side > 0.0
+            allowed = (i / (1.0 - i) if driving else i) * abs(v_side) + cfg.slip_speed_floor
+            cut = cfg.slip_gain * self.max_torque * max(abs(slip) - allowed, 0.0)
+            out[k] = math.copysign(max(abs(torque[k]) - cut, 0.0), torque[k])
+        return out
+
     def __call__(self, sim) -> DriveCommand:
         """Controller for :meth:`Simulator.run` (called every 1/control_rate s)."""
         return self.command(sim.state, 1.0 / self.cfg.control_rate)
@@ -140,7 +169,7 @@ class Navigator:
         v_err = v_ref - v
         accel = cfg.speed_kp * v_err + cfg.speed_ki * self._speed_int
         clipped = float(np.clip(accel, -cfg.max_decel, cfg.max_accel))
-        if clipped == accel or accel * v_err < 0:
+        if (clipped == accel and not self._saturated) or accel * v_err < 0:
             self._speed_int += v_err * dt
         # gravity along the body x axis (pitch is positive nose down, i.e. downhill)
         gravity_along = self.gravity * math.sin(float(state.rpy[1]))
@@ -152,6 +181,10 @@ class Navigator:
         raw = np.clip(
             np.array([f_left, f_right]) * self.radius / 3.0, -self.max_torque, self.max_torque
         )
+        if cfg.slip_limit is not None:
+            limited = self.traction_limited(raw, state)
+            self._saturated = bool(np.any(limited != raw))
+            raw = limited
         tau = cfg.torque_time_constant
         alpha = 1.0 if tau <= 0 else 1.0 - math.exp(-dt / tau)
         self._torque += alpha * (raw - self._torque)
