@@ -240,6 +240,9 @@ BAD = [
     (["--perturb", "heading_deg=90"], "start_perturbation.heading_deg: got 90.0"),
     (["--observation-noise", "-1"], "--observation-noise: -1 is not allowed"),
     (["--policy", "missing.zip"], "no such policy"),
+    (["--policy", "navigator:slip_limit=1.5"], "slip_limit: Input should be less than 1"),
+    (["--policy", "navigator:grip=2"], "grip: Extra inputs are not permitted"),
+    (["--policy", "navigator:slip_limit"], "not KEY=VALUE"),
 ]
 
 

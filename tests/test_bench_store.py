@@ -71,3 +71,7 @@ def test_a_policy_is_known_by_its_files_not_its_path(tmp_path):
         f.write("\n# retrained\n")
     assert policy_digest(str(a / "model.zip")) != policy_digest(str(b / "model.zip"))
     assert policy_digest("navigator") == "navigator"
+    # a navigator with settings is known by its settings, however they are written
+    tc = policy_digest("navigator:slip_limit=0.5")
+    assert tc == policy_digest("navigator: slip_limit=0.50,") != policy_digest("navigator")
+    assert tc != policy_digest("navigator:slip_limit=0.4")
