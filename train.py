@@ -15,7 +15,8 @@ before PPO (``agents/imitation.py``; ``agents/ppo_pure_dagger.yaml``): the clone
 as ``imitation_model.zip`` (with ``imitation_model_vecnormalize.pkl``) and the rounds in
 ``imitation.json``. ``init_from: MODEL.zip`` starts a new run from that model's weights and
 statistics with this run's settings, ``init_log_std`` its exploration (``agents/warm_start.py``);
-as the imitation rounds, it is not repeated when the run is resumed.
+as the imitation rounds, it is not repeated when the run is resumed. ``mirror_passes: N``
+(PPO) adds N passes of a left-right symmetry step after each update (``agents/mirror_ppo.py``).
 Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnormalize.pkl``
 (its normalisation statistics), ``best_model.zip`` and ``best_model_vecnormalize.pkl`` (once an
 evaluation has run; the statistics it was evaluated with), ``curriculum.json`` (with a
@@ -112,18 +113,46 @@ def build_model(cfg: dict[str, Any], venv, out: Path, seed: int, resume: str | N
     policy_kwargs = {"net_arch": cfg["net_arch"]}
     if "log_std_init" in cfg:  # initial exploration noise (a residual policy wants it small)
         policy_kwargs["log_std_init"] = float(cfg["log_std_init"])
+    mirror = _mirror_settings(cfg, venv)
     if resume:
+        if mirror:
+            from agents.mirror_ppo import MirrorPPO
+
+            return MirrorPPO.load(resume, env=venv, tensorboard_log=tb, device="cpu", **mirror)
         algo = PPO if cfg["algo"] == "ppo" else SAC
         return algo.load(resume, env=venv, tensorboard_log=tb, device="cpu")
     common = dict(policy=cfg["policy"], env=venv, learning_rate=cfg["learning_rate"],
                   gamma=cfg["gamma"], batch_size=cfg["batch_size"], seed=seed, verbose=1,
                   tensorboard_log=tb, policy_kwargs=policy_kwargs, device="cpu")  # fmt: skip
     if cfg["algo"] == "ppo":
-        return PPO(n_steps=cfg["n_steps"], n_epochs=cfg["n_epochs"], gae_lambda=cfg["gae_lambda"],
+        algo = PPO
+        if mirror:
+            from agents.mirror_ppo import MirrorPPO as algo
+        return algo(n_steps=cfg["n_steps"], n_epochs=cfg["n_epochs"], gae_lambda=cfg["gae_lambda"],
                    clip_range=cfg["clip_range"], ent_coef=cfg["ent_coef"],
-                   target_kl=cfg.get("target_kl"), **common)  # fmt: skip
+                   target_kl=cfg.get("target_kl"), **mirror, **common)  # fmt: skip
     return SAC(buffer_size=cfg["buffer_size"], tau=cfg["tau"],
                learning_starts=cfg["learning_starts"], **common)  # fmt: skip
+
+
+def _mirror_settings(cfg: dict[str, Any], venv) -> dict[str, Any]:
+    """``MirrorPPO``'s arguments when ``mirror_passes`` > 0 (``agents/mirror_ppo.py``), else {}:
+    the symmetry passes and the workers' mirror maps."""
+    passes = cfg.get("mirror_passes") or 0
+    if not passes:
+        return {}
+    return {"mirror_passes": passes,
+            "mirror_maps": venv.env_method("mirror_maps", indices=0)[0]}  # fmt: skip
+
+
+def _check_mirror(cfg: dict[str, Any]) -> None:
+    """``mirror_passes``: a whole number of passes, for PPO only (a ConfigError otherwise)."""
+    from skidsteer_env.envs.options import whole_number
+    from skidsteer_env.errors import ConfigError
+
+    passes = whole_number("mirror_passes", cfg.get("mirror_passes") or 0, 0, 100)
+    if passes and cfg["algo"] != "ppo":
+        raise ConfigError("train.py", "mirror_passes", f"set for {cfg['algo']}", "ppo only")
 
 
 def _check_train_extra() -> None:
@@ -203,6 +232,7 @@ def main(argv: list[str] | None = None) -> int:
         eval_kwargs = _eval_kwargs(cfg)
         CourseFollowingConfig.from_kwargs(eval_kwargs)
         curriculum = _curriculum(cfg)
+        _check_mirror(cfg)
         imitation = None if args.resume else _imitation(cfg)
         if args.resume:
             _check_resume(Path(args.resume), cfg["normalize"], args.total_timesteps)
