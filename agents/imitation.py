@@ -45,12 +45,33 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.policies import NavigatorPolicy, navigator_config
+from agents.policies import NavigatorPolicy, SB3Policy, is_navigator, navigator_config
 from agents.settings import section_from_mapping
 from skidsteer_env.envs.options import number, whole_number
 from skidsteer_env.errors import ConfigError
 
 Mirror = tuple[np.ndarray, np.ndarray, np.ndarray]  # CourseFollowingEnv.mirror_maps()
+EXPERTS = "navigator[:KEY=VALUE,...] or a saved residual model (action_type residual)"
+BASE_OBSERVATION = 27  # the entries before the residual's navigator torques (envs docs)
+
+
+def residual_scale(path: str) -> float:
+    """The ``residual_scale`` of a saved residual model, read from the ``config.yaml`` beside
+    it (a ConfigError for a missing model or one that is not a residual policy)."""
+    from pathlib import Path
+
+    from skidsteer_env.config.base import load_yaml
+
+    model = Path(path)
+    config = model.with_name("config.yaml")
+    if not model.is_file() or not config.is_file():
+        raise ConfigError("train.py", "imitation.expert", f"{path}: no model with a config.yaml",
+                          EXPERTS)  # fmt: skip
+    env = load_yaml(config).get("env") or {}
+    if env.get("action_type") != "residual":
+        raise ConfigError("train.py", "imitation.expert", f"{path}: not a residual policy",
+                          EXPERTS)  # fmt: skip
+    return float(env.get("residual_scale", 0.2))
 
 
 @dataclass(frozen=True)
@@ -66,7 +87,7 @@ class ImitationConfig:
     log_std: float = -2.0  # PPO's exploration after cloning: std 0.14 of the torque range
     critic_epochs: int = 10  # passes over the collected returns before PPO starts
     mirror: bool = False  # add each state's left-right mirror image (and label) to the fit
-    expert: str = "navigator"  # the expert: navigator[:KEY=VALUE,...] (agents.policies)
+    expert: str = "navigator"  # navigator[:KEY=VALUE,...] or a residual model (ExpertLabels)
 
     def __post_init__(self) -> None:
         whole_number("imitation.rounds", self.rounds, 1, 100)
@@ -80,9 +101,11 @@ class ImitationConfig:
         if not isinstance(self.mirror, bool):
             raise ConfigError("train.py", "imitation.mirror", repr(self.mirror), "true or false")
         if not isinstance(self.expert, str):
-            raise ConfigError("train.py", "imitation.expert", repr(self.expert),
-                              "navigator[:KEY=VALUE,...]")  # fmt: skip
-        navigator_config(self.expert)
+            raise ConfigError("train.py", "imitation.expert", repr(self.expert), EXPERTS)
+        if is_navigator(self.expert):
+            navigator_config(self.expert)
+        else:
+            residual_scale(self.expert)
 
     @classmethod
     def from_mapping(cls, data: Any) -> ImitationConfig:
@@ -91,24 +114,50 @@ class ImitationConfig:
 
 
 class ExpertLabels(gym.Wrapper):
-    """Adds ``expert_action()``: the navigator's action for the environment's current state, in
-    the environment's action space (one call per step: the navigator's integrators advance);
-    ``expert``: the navigator's policy name (``navigator[:KEY=VALUE,...]``)."""
+    """Adds ``expert_action()``: the expert's action for the environment's current state, in
+    the environment's action space (one call per step: the navigator's integrators advance).
+
+    ``expert``: a navigator's policy name (``navigator[:KEY=VALUE,...]``), or a saved residual
+    policy (``action_type: residual``, e.g. ``assets/policies/ppo_residual/model.zip``), which
+    drives the paper's navigator plus its correction: its observation is this environment's
+    first 27 entries (the same quantities) and the navigator's torques, its action
+    ``clip(navigator + residual_scale x correction)``, as ``CourseFollowingEnv`` applies it. A
+    residual expert needs ``action_type: sides``."""
 
     def __init__(self, env: gym.Env, expert: str = "navigator") -> None:
         super().__init__(env)
-        self.expert = NavigatorPolicy(env, navigator_config(expert))
+        self.residual: SB3Policy | None = None
+        if is_navigator(expert):
+            self.expert = NavigatorPolicy(env, navigator_config(expert))
+        else:
+            self.scale = residual_scale(expert)
+            if env.unwrapped.config.action_type != "sides":
+                raise ConfigError("train.py", "imitation.expert", expert,
+                                  "a residual expert with env.action_type sides")  # fmt: skip
+            self.expert, self.residual = NavigatorPolicy(env), SB3Policy(expert)
         self._new_episode = True
+        self._obs: np.ndarray | None = None
 
     def reset(self, **kwargs: Any):
         self._new_episode = True
-        return self.env.reset(**kwargs)
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action: Any):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._obs = obs
+        return obs, reward, terminated, truncated, info
 
     def expert_action(self) -> np.ndarray:
         start = np.array([self._new_episode])
         self._new_episode = False
         action, _ = self.expert.predict(None, episode_start=start)
-        return action
+        if self.residual is None:
+            return action
+        seen = np.concatenate([self._obs[:BASE_OBSERVATION], action]).astype(np.float32)
+        correction, _ = self.residual.predict(seen[None], deterministic=True)
+        return np.clip(action + self.scale * correction[0], -1.0, 1.0).astype(np.float32)
 
 
 def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> np.ndarray:

@@ -12,7 +12,7 @@ import pytest
 
 import skidsteer_env  # noqa: F401  (registers the environment)
 from agents.imitation import ExpertLabels, ImitationConfig, discounted_returns, mirrored
-from agents.policies import NavigatorPolicy, navigator_config
+from agents.policies import NavigatorPolicy, SB3Policy, navigator_config
 from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.envs import ENV_ID
 from skidsteer_env.errors import ConfigError
@@ -70,11 +70,54 @@ def test_an_expert_named_with_settings_drives_with_them():
     assert by_labels == by_navigator and by_labels != _positions(default, default.expert_action)
 
 
+def test_a_residual_expert_labels_what_the_residual_policy_drives():
+    """Labels from the shipped residual policy in a pure environment drive as that policy
+    drives its own residual environment, and not as the navigator alone."""
+    residual = "assets/policies/ppo_residual/model.zip"
+    labelled = ExpertLabels(gym.make(ENV_ID, **PURE), residual)
+    policy = SB3Policy(residual)
+    options = {k: v for k, v in PURE.items() if k != "observation_extras"}
+    own = gym.make(ENV_ID, **(options | policy.env_kwargs))
+    observation = []
+
+    def residual_action():
+        return policy.predict(observation[-1][None], deterministic=True)[0][0]
+
+    def track(env, actions):
+        obs, _ = env.reset(seed=3)
+        observation.append(obs)
+        out = []
+        for _ in range(40):
+            obs, _, terminated, truncated, _ = env.step(actions())
+            observation.append(obs)
+            out.append(tuple(env.unwrapped.sim.state.position))
+            if terminated or truncated:
+                break
+        return out
+
+    by_labels = np.array(track(labelled, labelled.expert_action))
+    # the same to float32 rounding: the residual environment adds the correction in float64
+    np.testing.assert_allclose(by_labels, track(own, residual_action), rtol=0, atol=1e-6)
+    navigator = ExpertLabels(gym.make(ENV_ID, **PURE))
+    by_navigator = np.array(_positions(navigator, navigator.expert_action))
+    assert len(by_labels) == 40 and np.abs(by_labels - by_navigator).max() > 1e-3
+
+
+def test_a_model_that_is_no_residual_policy_is_refused_as_the_expert(tmp_path):
+    import shutil
+
+    shutil.copy("assets/policies/ppo_residual/model.zip", tmp_path / "model.zip")
+    (tmp_path / "config.yaml").write_text("env: {action_type: sides}\n")
+    with pytest.raises(ConfigError, match="not a residual policy"):
+        ImitationConfig(expert=str(tmp_path / "model.zip"))
+
+
 @pytest.mark.parametrize(("data", "fragment"), [
     ({"rounds": 0}, "imitation.rounds"), ({"beta": 1.5}, "imitation.beta"),
     ({"epoch": 3}, "imitation.epoch"), ([1], "imitation"), ({"mirror": "yes"}, "imitation.mirror"),
     ({"expert": 3}, "imitation.expert"), ({"expert": "navigator:slip_limt=0.5"}, "slip_limt"),
-    ({"expert": "navigator:slip_limit=1.5"}, "slip_limit"), ({"expert": "pilot"}, "navigator"),
+    ({"expert": "navigator:slip_limit=1.5"}, "slip_limit"), ({"expert": "pilot"}, "no model"),
+    ({"expert": "assets/policies/ppo_course_following/model.zip"}, "no model with a config"),
 ])  # fmt: skip
 def test_bad_imitation_settings_are_named(data, fragment):
     with pytest.raises(ConfigError, match=fragment):
