@@ -14,9 +14,10 @@ that by labelling the states the learner itself visits:
   the expert alone), else the learner's deterministic action;
 * every visited state is labelled with the expert's action there (:class:`ExpertLabels`: the
   navigator in the worker, queried once per step, so its integrators follow the states seen;
-  ``expert``: the navigator's settings as a policy name, e.g. ``navigator:slip_limit=0.25``
+  ``expert``: the navigator's settings as a policy name, e.g. ``navigator:slip_limit=0.5``
   for the navigator with traction control, which keeps out of the soft-soil yaw limit cycle
-  the paper's navigator can fall into, ``skidsteer_env.control.navigator``);
+  the paper's navigator can fall into, ``skidsteer_env.control.navigator``; or a saved
+  residual policy, whose navigator-plus-correction is then distilled);
 * the learner's mean action is fitted to all labels so far (mean squared error, ``epochs`` over
   the aggregate, Adam at ``learning_rate``);
 * with ``mirror``, each labelled state also enters the aggregate as its left-right mirror image

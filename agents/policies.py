@@ -6,7 +6,7 @@ bound to (it needs more than the observation), computes left/right wheel torques
 to [-1, 1]. :func:`load_policy` turns ``"navigator"`` or a saved SB3 model into a policy.
 ``"navigator:KEY=VALUE,..."`` is the navigator with other settings
 (:class:`~skidsteer_env.config.navigator.NavigatorConfig` keys, e.g.
-``navigator:slip_limit=0.25`` for traction control): :func:`navigator_config`.
+``navigator:slip_limit=0.5`` for traction control): :func:`navigator_config`.
 """
 
 from __future__ import annotations
