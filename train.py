@@ -86,7 +86,7 @@ def settings(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def make_env(env_kwargs: dict[str, Any], seed: int, rank: int, expert: str | None = None):
-    """A worker's environment; ``expert``: with that navigator's labels (``ExpertLabels``)."""
+    """A worker's environment; ``expert``: with that expert's labels (``ExpertLabels``)."""
 
     def thunk():
         import gymnasium as gym
