@@ -350,13 +350,19 @@ def _imitation(cfg: dict[str, Any]):
     if cfg.get("imitation") is None:
         return None
     from agents.imitation import ImitationConfig
+    from agents.policies import is_navigator
     from skidsteer_env.errors import ConfigError
 
     if cfg["algo"] != "ppo":
         raise ConfigError("train.py", "imitation", f"set for {cfg['algo']}", "ppo only")
     if not cfg["normalize"]:  # the rounds read raw observations back from VecNormalize
         raise ConfigError("train.py", "imitation", "set with normalize: false", "normalize: true")
-    return ImitationConfig.from_mapping(cfg["imitation"])
+    imitation = ImitationConfig.from_mapping(cfg["imitation"])
+    action_type = cfg["env"].get("action_type", "sides")
+    if not is_navigator(imitation.expert) and action_type != "sides":
+        raise ConfigError("train.py", "imitation.expert", f"a residual expert for {action_type}",
+                          "env.action_type sides")  # fmt: skip
+    return imitation
 
 
 def _imitate(model, venv, imitation, out: Path, seed: int) -> None:

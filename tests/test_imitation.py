@@ -124,13 +124,21 @@ def test_bad_imitation_settings_are_named(data, fragment):
         ImitationConfig.from_mapping(data)
 
 
-def test_imitation_for_sac_is_refused_before_anything_is_written(tmp_path, capsys):
+@pytest.mark.parametrize(("extra", "fragment"), [
+    (["--algo", "sac"], "imitation: set for sac"),
+    (["--set", "env.action_type=six", "--set",
+      "imitation.expert=assets/policies/ppo_residual/model.zip"], "a residual expert for six"),
+    (["--set", "imitation.expert=navigator:slip_limit=2"], "slip_limit"),
+])  # fmt: skip
+def test_imitation_that_cannot_run_is_refused_before_anything_is_written(
+    tmp_path, capsys, extra, fragment
+):
     import train
 
-    args = ["--algo", "sac", "--config", str(train.AGENTS / "ppo_pure_dagger.yaml"),
-            "--out", str(tmp_path / "o")]  # fmt: skip
+    args = ["--config", str(train.AGENTS / "ppo_pure_dagger.yaml"), "--out", str(tmp_path / "o"),
+            *extra]  # fmt: skip
     assert train.main(args) == 2
-    assert "imitation" in capsys.readouterr().err
+    assert fragment in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 
