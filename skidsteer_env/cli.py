@@ -112,7 +112,9 @@ def _parser() -> argparse.ArgumentParser:
     _add_common(run)
     _add_views(sub)
     bench = sub.add_parser("bench", help="policies against the navigator over seeds, per course")
-    bench.add_argument("--policy", default="navigator", help="navigator or a saved SB3 model")
+    bench.add_argument("--policy", default="navigator",
+                       help="navigator, navigator:KEY=VALUE,... (other navigator settings, e.g. "
+                       "slip_limit=0.5) or a saved SB3 model")  # fmt: skip
     bench.add_argument("--vs", default=None, help="a second policy, side by side")
     bench.add_argument("--courses", default="all", help="all, or ids separated by commas")
     bench.add_argument("--episodes", type=count_arg, default=10, help="seeds per course")
