@@ -30,10 +30,11 @@ def test_discounted_returns_run_to_each_episode_end_and_leave_cut_episodes_unkno
 
 
 def _positions(env, actions) -> list[tuple[float, ...]]:
-    env.reset(seed=3)
+    """The vehicle's positions over 40 steps from seed 3, ``actions(observation)`` driving."""
+    obs, _ = env.reset(seed=3)
     track = []
     for _ in range(40):
-        _, _, terminated, truncated, _ = env.step(actions())
+        obs, _, terminated, truncated, _ = env.step(actions(obs))
         track.append(tuple(env.unwrapped.sim.state.position))
         if terminated or truncated:
             break
@@ -45,9 +46,9 @@ def test_driving_by_the_expert_labels_is_driving_by_the_navigator():
     plain = gym.make(ENV_ID, **PURE)
     navigator = NavigatorPolicy(plain)
     starts = iter([True] + [False] * 100)
-    by_labels = _positions(labelled, labelled.expert_action)
+    by_labels = _positions(labelled, lambda _: labelled.expert_action())
     by_navigator = _positions(
-        plain, lambda: navigator.predict(None, episode_start=np.array([next(starts)]))[0]
+        plain, lambda _: navigator.predict(None, episode_start=np.array([next(starts)]))[0]
     )
     assert len(by_labels) > 10 and by_labels == by_navigator
 
@@ -62,12 +63,13 @@ def test_an_expert_named_with_settings_drives_with_them():
     plain = gym.make(ENV_ID, **PURE)
     navigator = NavigatorPolicy(plain, navigator_config(name))
     starts = iter([True] + [False] * 100)
-    by_labels = _positions(labelled, labelled.expert_action)
+    by_labels = _positions(labelled, lambda _: labelled.expert_action())
     by_navigator = _positions(
-        plain, lambda: navigator.predict(None, episode_start=np.array([next(starts)]))[0]
+        plain, lambda _: navigator.predict(None, episode_start=np.array([next(starts)]))[0]
     )
     default = ExpertLabels(gym.make(ENV_ID, **PURE))
-    assert by_labels == by_navigator and by_labels != _positions(default, default.expert_action)
+    by_default = _positions(default, lambda _: default.expert_action())
+    assert by_labels == by_navigator and by_labels != by_default
 
 
 def test_a_residual_expert_labels_what_the_residual_policy_drives():
@@ -78,28 +80,12 @@ def test_a_residual_expert_labels_what_the_residual_policy_drives():
     policy = SB3Policy(residual)
     options = {k: v for k, v in PURE.items() if k != "observation_extras"}
     own = gym.make(ENV_ID, **(options | policy.env_kwargs))
-    observation = []
-
-    def residual_action():
-        return policy.predict(observation[-1][None], deterministic=True)[0][0]
-
-    def track(env, actions):
-        obs, _ = env.reset(seed=3)
-        observation.append(obs)
-        out = []
-        for _ in range(40):
-            obs, _, terminated, truncated, _ = env.step(actions())
-            observation.append(obs)
-            out.append(tuple(env.unwrapped.sim.state.position))
-            if terminated or truncated:
-                break
-        return out
-
-    by_labels = np.array(track(labelled, labelled.expert_action))
+    by_labels = np.array(_positions(labelled, lambda _: labelled.expert_action()))
+    by_residual = _positions(own, lambda obs: policy.predict(obs[None], deterministic=True)[0][0])
     # the same to float32 rounding: the residual environment adds the correction in float64
-    np.testing.assert_allclose(by_labels, track(own, residual_action), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(by_labels, by_residual, rtol=0, atol=1e-6)
     navigator = ExpertLabels(gym.make(ENV_ID, **PURE))
-    by_navigator = np.array(_positions(navigator, navigator.expert_action))
+    by_navigator = np.array(_positions(navigator, lambda _: navigator.expert_action()))
     assert len(by_labels) == 40 and np.abs(by_labels - by_navigator).max() > 1e-3
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from tiny_run import TINY
 
 import skidsteer_env  # noqa: F401  (registers the environment)
 from skidsteer_env.envs import ENV_ID
@@ -66,17 +67,13 @@ def test_train_with_mirror_passes_logs_the_mirror_loss_and_saves_a_plain_ppo(tmp
 
     import train
 
-    args = ["--algo", "ppo", "--config", str(train.AGENTS / "ppo_pure.yaml"),
-            "--total-timesteps", "128", "--n-envs", "1", "--out", str(tmp_path), "--no-progress",
-            "--set", "n_steps=64", "--set", "batch_size=32", "--set", "eval_freq=100000",
-            "--set", "env.random_length=60.0", "--set", "mirror_passes=2",
-            "--set", "checkpoint_freq=64"]  # fmt: skip
-    assert train.main(args) == 0
+    args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
+            "--set", "mirror_passes=2", "--set", "checkpoint_freq=64"]  # fmt: skip
+    assert train.main([*args, "--total-timesteps", "128"]) == 0
     model = PPO.load(tmp_path / "final_model.zip", device="cpu")  # loads as a plain PPO
     assert model.num_timesteps == 128
-    resumed = args[:5] + ["256"] + args[6:] + [
-        "--resume", str(tmp_path / "checkpoints" / "rl_model_128_steps.zip")]  # fmt: skip
-    assert train.main(resumed) == 0
+    checkpoint = tmp_path / "checkpoints" / "rl_model_128_steps.zip"
+    assert train.main([*args, "--total-timesteps", "256", "--resume", str(checkpoint)]) == 0
     assert PPO.load(tmp_path / "final_model.zip", device="cpu").num_timesteps == 256
 
 

@@ -7,12 +7,9 @@ import pickle
 
 import numpy as np
 import pytest
+from tiny_run import TINY
 
 pytest.importorskip("stable_baselines3")
-
-TINY = ["--n-envs", "1", "--no-progress", "--total-timesteps", "64", "--set", "n_steps=64",
-        "--set", "batch_size=32", "--set", "eval_freq=100000", "--set", "checkpoint_freq=100000",
-        "--set", "env.random_length=60.0"]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
