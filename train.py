@@ -141,8 +141,13 @@ def _mirror_settings(cfg: dict[str, Any], venv) -> dict[str, Any]:
     passes = cfg.get("mirror_passes") or 0
     if not passes:
         return {}
-    return {"mirror_passes": passes,
-            "mirror_maps": venv.env_method("mirror_maps", indices=0)[0]}  # fmt: skip
+    return {"mirror_passes": passes, "mirror_maps": _mirror_maps(venv)}
+
+
+def _mirror_maps(venv) -> tuple:
+    """The workers' own mirror maps (``CourseFollowingEnv.mirror_maps``: their layout of
+    observations and actions)."""
+    return venv.env_method("mirror_maps", indices=0)[0]
 
 
 def _check_mirror(cfg: dict[str, Any]) -> None:
@@ -349,8 +354,7 @@ def _imitation(cfg: dict[str, Any]):
     """The checked DAgger settings, or None (PPO only: the start is a Gaussian policy)."""
     if cfg.get("imitation") is None:
         return None
-    from agents.imitation import ImitationConfig
-    from agents.policies import is_navigator
+    from agents.imitation import ImitationConfig, check_expert_for
     from skidsteer_env.errors import ConfigError
 
     if cfg["algo"] != "ppo":
@@ -358,10 +362,7 @@ def _imitation(cfg: dict[str, Any]):
     if not cfg["normalize"]:  # the rounds read raw observations back from VecNormalize
         raise ConfigError("train.py", "imitation", "set with normalize: false", "normalize: true")
     imitation = ImitationConfig.from_mapping(cfg["imitation"])
-    action_type = cfg["env"].get("action_type", "sides")
-    if not is_navigator(imitation.expert) and action_type != "sides":
-        raise ConfigError("train.py", "imitation.expert", f"a residual expert for {action_type}",
-                          "env.action_type sides")  # fmt: skip
+    check_expert_for(imitation.expert, cfg["env"].get("action_type", "sides"))
     return imitation
 
 
@@ -369,8 +370,7 @@ def _imitate(model, venv, imitation, out: Path, seed: int) -> None:
     """DAgger before PPO: the cloned model and its statistics, and the record of the rounds."""
     from agents.imitation import dagger
 
-    # the workers' own layout of observations and actions
-    mirror = venv.env_method("mirror_maps", indices=0)[0] if imitation.mirror else None
+    mirror = _mirror_maps(venv) if imitation.mirror else None
     write_json(out / "imitation.json", dagger(model, venv, imitation, seed, mirror))
     model.save(out / "imitation_model.zip")
     with atomic_path(out / "imitation_model_vecnormalize.pkl") as tmp:

@@ -48,12 +48,12 @@ import numpy as np
 
 from agents.policies import NavigatorPolicy, SB3Policy, is_navigator, navigator_config
 from agents.settings import section_from_mapping
-from skidsteer_env.envs.options import number, whole_number
+from skidsteer_env.envs.course_following import OBS_SIZE
+from skidsteer_env.envs.options import CourseFollowingConfig, number, whole_number
 from skidsteer_env.errors import ConfigError
 
 Mirror = tuple[np.ndarray, np.ndarray, np.ndarray]  # CourseFollowingEnv.mirror_maps()
 EXPERTS = "navigator[:KEY=VALUE,...] or a saved residual model (action_type residual)"
-BASE_OBSERVATION = 27  # the entries before the residual's navigator torques (envs docs)
 
 
 def residual_scale(path: str) -> float:
@@ -72,7 +72,15 @@ def residual_scale(path: str) -> float:
     if env.get("action_type") != "residual":
         raise ConfigError("train.py", "imitation.expert", f"{path}: not a residual policy",
                           EXPERTS)  # fmt: skip
-    return float(env.get("residual_scale", 0.2))
+    return float(env.get("residual_scale", CourseFollowingConfig.residual_scale))
+
+
+def check_expert_for(expert: str, action_type: str) -> None:
+    """A ConfigError when ``expert`` cannot label actions of ``action_type``: a residual expert
+    adds its correction to the two side torques, so it needs ``sides``."""
+    if not is_navigator(expert) and action_type != "sides":
+        raise ConfigError("train.py", "imitation.expert", f"a residual expert for {action_type}",
+                          "env.action_type sides")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -132,9 +140,7 @@ class ExpertLabels(gym.Wrapper):
             self.expert = NavigatorPolicy(env, navigator_config(expert))
         else:
             self.scale = residual_scale(expert)
-            if env.unwrapped.config.action_type != "sides":
-                raise ConfigError("train.py", "imitation.expert", expert,
-                                  "a residual expert with env.action_type sides")  # fmt: skip
+            check_expert_for(expert, env.unwrapped.config.action_type)
             self.expert, self.residual = NavigatorPolicy(env), SB3Policy(expert)
         self._new_episode = True
         self._obs: np.ndarray | None = None
@@ -156,7 +162,7 @@ class ExpertLabels(gym.Wrapper):
         action, _ = self.expert.predict(None, episode_start=start)
         if self.residual is None:
             return action
-        seen = np.concatenate([self._obs[:BASE_OBSERVATION], action]).astype(np.float32)
+        seen = np.concatenate([self._obs[:OBS_SIZE], action]).astype(np.float32)
         correction, _ = self.residual.predict(seen[None], deterministic=True)
         return np.clip(action + self.scale * correction[0], -1.0, 1.0).astype(np.float32)
 

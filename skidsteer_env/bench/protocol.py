@@ -119,8 +119,7 @@ def make_env(task: Task, settings: Settings):
     import skidsteer_env  # noqa: F401  (registers the environment in a worker)
     from agents.policies import NavigatorPolicy, is_navigator, navigator_config
 
-    navigator = is_navigator(task.policy)
-    model = None if navigator else _model(task.policy)
+    model = None if is_navigator(task.policy) else _model(task.policy)
     length = course_length(task.course, settings.max_distance)
     env = gym.make(
         "SkidSteer/CourseFollowing-v0", course=task.course, max_distance=settings.max_distance,
