@@ -17,6 +17,8 @@ as ``imitation_model.zip`` (with ``imitation_model_vecnormalize.pkl``) and the r
 statistics with this run's settings, ``init_log_std`` its exploration (``agents/warm_start.py``);
 as the imitation rounds, it is not repeated when the run is resumed. ``mirror_passes: N``
 (PPO) adds N passes of a left-right symmetry step after each update (``agents/mirror_ppo.py``).
+An ``anchor`` section (PPO) adds a behaviour-cloning step towards an expert's actions on the
+rollout's states after each update, its step size decaying (``agents/anchored_ppo.py``).
 Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnormalize.pkl``
 (its normalisation statistics), ``best_model.zip`` and ``best_model_vecnormalize.pkl`` (once an
 evaluation has run; the statistics it was evaluated with), ``curriculum.json`` (with a
@@ -106,31 +108,30 @@ def make_env(env_kwargs: dict[str, Any], seed: int, rank: int, expert: str | Non
     return thunk
 
 
-def build_model(cfg: dict[str, Any], venv, out: Path, seed: int, resume: str | None):
+def build_model(cfg: dict[str, Any], venv, out: Path, seed: int, resume: str | None,
+                anchored: dict[str, Any] | None = None):  # fmt: skip
+    """The SB3 model; ``anchored``: ``AnchoredPPO``'s ``label_log`` and ``anchor``."""
     from stable_baselines3 import PPO, SAC
 
     tb = str(out / "tb") if importlib.util.find_spec("tensorboard") else None
     policy_kwargs = {"net_arch": cfg["net_arch"]}
     if "log_std_init" in cfg:  # initial exploration noise (a residual policy wants it small)
         policy_kwargs["log_std_init"] = float(cfg["log_std_init"])
-    mirror = _mirror_settings(cfg, venv)
+    extra = _mirror_settings(cfg, venv) | (anchored or {})
+    algo = PPO if cfg["algo"] == "ppo" else SAC
+    if anchored:
+        from agents.anchored_ppo import AnchoredPPO as algo
+    elif extra:
+        from agents.mirror_ppo import MirrorPPO as algo
     if resume:
-        if mirror:
-            from agents.mirror_ppo import MirrorPPO
-
-            return MirrorPPO.load(resume, env=venv, tensorboard_log=tb, device="cpu", **mirror)
-        algo = PPO if cfg["algo"] == "ppo" else SAC
-        return algo.load(resume, env=venv, tensorboard_log=tb, device="cpu")
+        return algo.load(resume, env=venv, tensorboard_log=tb, device="cpu", **extra)
     common = dict(policy=cfg["policy"], env=venv, learning_rate=cfg["learning_rate"],
                   gamma=cfg["gamma"], batch_size=cfg["batch_size"], seed=seed, verbose=1,
                   tensorboard_log=tb, policy_kwargs=policy_kwargs, device="cpu")  # fmt: skip
     if cfg["algo"] == "ppo":
-        algo = PPO
-        if mirror:
-            from agents.mirror_ppo import MirrorPPO as algo
         return algo(n_steps=cfg["n_steps"], n_epochs=cfg["n_epochs"], gae_lambda=cfg["gae_lambda"],
                    clip_range=cfg["clip_range"], ent_coef=cfg["ent_coef"],
-                   target_kl=cfg.get("target_kl"), **mirror, **common)  # fmt: skip
+                   target_kl=cfg.get("target_kl"), **extra, **common)  # fmt: skip
     return SAC(buffer_size=cfg["buffer_size"], tau=cfg["tau"],
                learning_starts=cfg["learning_starts"], **common)  # fmt: skip
 
@@ -239,6 +240,8 @@ def main(argv: list[str] | None = None) -> int:
         curriculum = _curriculum(cfg)
         _check_mirror(cfg)
         imitation = None if args.resume else _imitation(cfg)
+        anchor = _anchor(cfg)
+        expert = _expert(imitation, anchor)
         if args.resume:
             _check_resume(Path(args.resume), cfg["normalize"], args.total_timesteps)
         start = None if args.resume else warm_start(cfg)  # a resumed run has its weights
@@ -261,8 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     from skidsteer_env.envs.vector import CheckedSubprocVecEnv
 
     env_kwargs = dict(cfg["env"])
-    makers = [make_env(env_kwargs, args.seed, k, expert=imitation.expert if imitation else None)
-              for k in range(args.n_envs)]  # fmt: skip
+    makers = [make_env(env_kwargs, args.seed, k, expert=expert) for k in range(args.n_envs)]
     if args.n_envs > 1:
         labels = [f"course={env_kwargs.get('course')}, seed {args.seed + 1000 * k}"
                   for k in range(args.n_envs)]  # fmt: skip
@@ -270,6 +272,12 @@ def main(argv: list[str] | None = None) -> int:
     else:
         venv = DummyVecEnv(makers)
     eval_env = DummyVecEnv([make_env(eval_kwargs, args.seed + 99, 0)])
+    anchored = None
+    if anchor is not None:
+        from agents.anchored_ppo import ExpertLabelLog
+
+        venv = ExpertLabelLog(venv, cfg["n_steps"])
+        anchored = {"label_log": venv, "anchor": anchor}
     if cfg["normalize"]:
         if args.resume:
             venv = VecNormalize.load(str(normalisation_stats(Path(args.resume))), venv)
@@ -278,7 +286,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
-    model = build_model(cfg, venv, out, args.seed, args.resume)
+    model = build_model(cfg, venv, out, args.seed, args.resume, anchored)
     if start is not None:
         start.apply(model)
     if imitation is not None:
@@ -364,6 +372,33 @@ def _imitation(cfg: dict[str, Any]):
     imitation = ImitationConfig.from_mapping(cfg["imitation"])
     check_expert_for(imitation.expert, cfg["env"].get("action_type", "sides"))
     return imitation
+
+
+def _anchor(cfg: dict[str, Any]):
+    """The checked ``anchor`` settings, or None (PPO only)."""
+    if cfg.get("anchor") is None:
+        return None
+    from agents.anchored_ppo import AnchorConfig
+    from agents.imitation import check_expert_for
+    from skidsteer_env.errors import ConfigError
+
+    if cfg["algo"] != "ppo":
+        raise ConfigError("train.py", "anchor", f"set for {cfg['algo']}", "ppo only")
+    anchor = AnchorConfig.from_mapping(cfg["anchor"])
+    check_expert_for(anchor.expert, cfg["env"].get("action_type", "sides"), "anchor.expert")
+    return anchor
+
+
+def _expert(imitation, anchor) -> str | None:
+    """The workers' expert (``ExpertLabels``): the DAgger rounds' and the anchor's, one and the
+    same when both are set (a ConfigError otherwise)."""
+    from skidsteer_env.errors import ConfigError
+
+    experts = {part.expert for part in (imitation, anchor) if part is not None}
+    if len(experts) > 1:
+        raise ConfigError("train.py", "anchor.expert", f"{anchor.expert}, not imitation.expert "
+                          f"{imitation.expert}", "the same expert for both")  # fmt: skip
+    return experts.pop() if experts else None
 
 
 def _imitate(model, venv, imitation, out: Path, seed: int) -> None:

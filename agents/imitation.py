@@ -41,7 +41,7 @@ the collected states and go on updating in PPO.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -56,9 +56,10 @@ Mirror = tuple[np.ndarray, np.ndarray, np.ndarray]  # CourseFollowingEnv.mirror_
 EXPERTS = "navigator[:KEY=VALUE,...] or a saved residual model (action_type residual)"
 
 
-def residual_scale(path: str) -> float:
+def residual_scale(path: str, key: str = "imitation.expert") -> float:
     """The ``residual_scale`` of a saved residual model, read from the ``config.yaml`` beside
-    it (a ConfigError for a missing model or one that is not a residual policy)."""
+    it (a ConfigError naming ``key`` for a missing model or one that is not a residual
+    policy)."""
     from pathlib import Path
 
     from skidsteer_env.config.base import load_yaml
@@ -66,20 +67,29 @@ def residual_scale(path: str) -> float:
     model = Path(path)
     config = model.with_name("config.yaml")
     if not model.is_file() or not config.is_file():
-        raise ConfigError("train.py", "imitation.expert", f"{path}: no model with a config.yaml",
-                          EXPERTS)  # fmt: skip
+        raise ConfigError("train.py", key, f"{path}: no model with a config.yaml", EXPERTS)
     env = load_yaml(config).get("env") or {}
     if env.get("action_type") != "residual":
-        raise ConfigError("train.py", "imitation.expert", f"{path}: not a residual policy",
-                          EXPERTS)  # fmt: skip
+        raise ConfigError("train.py", key, f"{path}: not a residual policy", EXPERTS)
     return float(env.get("residual_scale", CourseFollowingConfig.residual_scale))
 
 
-def check_expert_for(expert: str, action_type: str) -> None:
-    """A ConfigError when ``expert`` cannot label actions of ``action_type``: a residual expert
-    adds its correction to the two side torques, so it needs ``sides``."""
+def check_expert(expert: Any, key: str) -> None:
+    """A ConfigError naming ``key`` unless ``expert`` is a navigator's policy name with valid
+    settings or a saved residual model."""
+    if not isinstance(expert, str):
+        raise ConfigError("train.py", key, repr(expert), EXPERTS)
+    if is_navigator(expert):
+        navigator_config(expert)
+    else:
+        residual_scale(expert, key)
+
+
+def check_expert_for(expert: str, action_type: str, key: str = "imitation.expert") -> None:
+    """A ConfigError naming ``key`` when ``expert`` cannot label actions of ``action_type``: a
+    residual expert adds its correction to the two side torques, so it needs ``sides``."""
     if not is_navigator(expert) and action_type != "sides":
-        raise ConfigError("train.py", "imitation.expert", f"a residual expert for {action_type}",
+        raise ConfigError("train.py", key, f"a residual expert for {action_type}",
                           "env.action_type sides")  # fmt: skip
 
 
@@ -109,12 +119,7 @@ class ImitationConfig:
         whole_number("imitation.critic_epochs", self.critic_epochs, 0, 10_000)
         if not isinstance(self.mirror, bool):
             raise ConfigError("train.py", "imitation.mirror", repr(self.mirror), "true or false")
-        if not isinstance(self.expert, str):
-            raise ConfigError("train.py", "imitation.expert", repr(self.expert), EXPERTS)
-        if is_navigator(self.expert):
-            navigator_config(self.expert)
-        else:
-            residual_scale(self.expert)
+        check_expert(self.expert, "imitation.expert")
 
     @classmethod
     def from_mapping(cls, data: Any) -> ImitationConfig:
@@ -124,7 +129,9 @@ class ImitationConfig:
 
 class ExpertLabels(gym.Wrapper):
     """Adds ``expert_action()``: the expert's action for the environment's current state, in
-    the environment's action space (one call per step: the navigator's integrators advance).
+    the environment's action space. The expert is queried once per state, at the first call
+    (the navigator's integrators advance with it); later calls before the next step or reset
+    return the same label, so the DAgger rounds and PPO's anchor can both ask.
 
     ``expert``: a navigator's policy name (``navigator[:KEY=VALUE,...]``), or a saved residual
     policy (``action_type: residual``, e.g. ``assets/policies/ppo_residual/model.zip``), which
@@ -144,19 +151,25 @@ class ExpertLabels(gym.Wrapper):
             self.expert, self.residual = NavigatorPolicy(env), SB3Policy(expert)
         self._new_episode = True
         self._obs: np.ndarray | None = None
+        self._label: np.ndarray | None = None  # the current state's, once asked for
 
     def reset(self, **kwargs: Any):
         self._new_episode = True
         obs, info = self.env.reset(**kwargs)
-        self._obs = obs
+        self._obs, self._label = obs, None
         return obs, info
 
     def step(self, action: Any):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        self._obs = obs
+        self._obs, self._label = obs, None
         return obs, reward, terminated, truncated, info
 
     def expert_action(self) -> np.ndarray:
+        if self._label is None:
+            self._label = self._query()
+        return self._label.copy()
+
+    def _query(self) -> np.ndarray:
         start = np.array([self._new_episode])
         self._new_episode = False
         action, _ = self.expert.predict(None, episode_start=start)
@@ -165,6 +178,14 @@ class ExpertLabels(gym.Wrapper):
         seen = np.concatenate([self._obs[:OBS_SIZE], action]).astype(np.float32)
         correction, _ = self.residual.predict(seen[None], deterministic=True)
         return np.clip(action + self.scale * correction[0], -1.0, 1.0).astype(np.float32)
+
+
+class Fit(NamedTuple):
+    """A supervised fit's passes over its rows, Adam's step size and the minibatch size."""
+
+    epochs: int
+    learning_rate: float
+    batch_size: int
 
 
 def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> np.ndarray:
@@ -212,17 +233,16 @@ def _batches(n: int, size: int, rng: np.random.Generator):
         yield order[start : start + size]
 
 
-def _minimise(params: list, loss_of: Any, n: int, epochs: int, cfg: ImitationConfig,
-              rng: np.random.Generator) -> float:  # fmt: skip
-    """Adam at ``cfg.learning_rate`` over ``epochs`` passes of minibatches of the ``n`` rows;
-    ``loss_of(rows)`` is the mean loss of those rows. Returns the last pass's mean loss."""
+def _minimise(params: list, loss_of: Any, n: int, fit: Fit, rng: np.random.Generator) -> float:
+    """Adam at ``fit.learning_rate`` over ``fit.epochs`` passes of minibatches of the ``n``
+    rows; ``loss_of(rows)`` is the mean loss of those rows. Returns the last pass's mean loss."""
     import torch
 
-    opt = torch.optim.Adam(params, lr=cfg.learning_rate)
+    opt = torch.optim.Adam(params, lr=fit.learning_rate)
     total = 0.0
-    for _ in range(epochs):
+    for _ in range(fit.epochs):
         total = 0.0
-        for idx in _batches(n, cfg.batch_size, rng):
+        for idx in _batches(n, fit.batch_size, rng):
             loss = loss_of(idx)
             opt.zero_grad()
             loss.backward()
@@ -231,10 +251,10 @@ def _minimise(params: list, loss_of: Any, n: int, epochs: int, cfg: ImitationCon
     return total / n
 
 
-def fit_actor(policy: Any, obs: np.ndarray, labels: np.ndarray, cfg: ImitationConfig,
+def fit_actor(policy: Any, obs: np.ndarray, labels: np.ndarray, fit: Fit,
               rng: np.random.Generator) -> float:  # fmt: skip
-    """Fit the policy's mean action to ``labels`` (normalised ``obs``); the last epoch's mean
-    squared error."""
+    """Fit the policy's mean action to ``labels`` (normalised ``obs``, (n, obs); labels (n,
+    act)); the last epoch's mean squared error."""
     import torch
 
     params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
@@ -244,7 +264,7 @@ def fit_actor(policy: Any, obs: np.ndarray, labels: np.ndarray, cfg: ImitationCo
         mean = policy.get_distribution(x[idx]).distribution.mean
         return torch.nn.functional.mse_loss(mean, y[idx])
 
-    return _minimise(params, loss_of, len(x), cfg.epochs, cfg, rng)
+    return _minimise(params, loss_of, len(x), fit, rng)
 
 
 def fit_critic(policy: Any, obs: np.ndarray, returns: np.ndarray, cfg: ImitationConfig,
@@ -263,7 +283,8 @@ def fit_critic(policy: Any, obs: np.ndarray, returns: np.ndarray, cfg: Imitation
     def loss_of(idx):
         return torch.nn.functional.mse_loss(policy.predict_values(x[idx]).squeeze(-1), y[idx])
 
-    return float(np.sqrt(_minimise(params, loss_of, len(x), cfg.critic_epochs, cfg, rng)))
+    fit = Fit(cfg.critic_epochs, cfg.learning_rate, cfg.batch_size)
+    return float(np.sqrt(_minimise(params, loss_of, len(x), fit, rng)))
 
 
 def label_rmse(model: Any, obs: np.ndarray, labels: np.ndarray) -> float:
@@ -304,7 +325,8 @@ def dagger(model: Any, venv: Any, cfg: ImitationConfig, seed: int,
         first = len(obs) - len(data[-1][0])  # this round's rows are the last ones
         new = normed[first : first + len(batch[0])]  # the states seen (not their mirrors)
         before = label_rmse(model, new, batch[1])
-        mse = fit_actor(policy, normed, labels, cfg, rng)
+        mse = fit_actor(policy, normed, labels, Fit(cfg.epochs, cfg.learning_rate, cfg.batch_size),
+                        rng)  # fmt: skip
         after = label_rmse(model, new, batch[1])
         record["rounds"].append({"round": i, "expert_share": beta, "steps": len(batch[0]),
                                  "label_rmse_before": before, "label_rmse_after": after,

@@ -1,0 +1,128 @@
+"""PPO held near an expert: after each PPO update, a behaviour-cloning step on the rollout's
+states towards the expert's actions there, its step size decaying update by update
+(``train.py``'s ``anchor`` section).
+
+PPO started from a clone of the navigator drifts away from it: its per-step signal for a
+centimetre of tracking is below the noise of its advantages (TRAINING.md, ppo-v6). Rajeswaran
+et al. (2018, "Learning Complex Dexterous Manipulation with Deep Reinforcement Learning and
+Demonstrations", RSS; DAPG) keep the policy near the demonstrations with a behaviour-cloning
+term in the policy-gradient objective whose weight decays as ``lambda0 * lambda1 ** k`` over
+the updates ``k``, so RL is free later on to improve on the expert. Here the expert labels the
+states the learner visits (as in DAgger: ``agents.imitation.ExpertLabels`` in each worker), and
+the cloning term is a step of its own after the PPO update, as the symmetry step of
+``agents.mirror_ppo`` is: ``passes`` passes of the mean squared difference between the
+policy's mean action and the label, Adam at PPO's learning rate times ``weight * decay ** k``.
+Adam's steps do not scale with the loss, so the decay acts on the step size, not on a loss
+weight. ``train/anchor_loss`` in the log is the mean before the step (squared units of the
+action), ``train/anchor_lr`` its step size.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnvWrapper
+
+from agents.imitation import Fit, check_expert, fit_actor
+from agents.mirror_ppo import MirrorPPO
+from agents.settings import section_from_mapping
+from skidsteer_env.envs.options import number, whole_number
+
+
+@dataclass(frozen=True)
+class AnchorConfig:
+    """``train.py``'s ``anchor`` section (see the module docstring)."""
+
+    expert: str = "navigator"  # navigator[:KEY=VALUE,...] or a residual model (ExpertLabels)
+    weight: float = 1.0  # the cloning step's learning rate over PPO's at the first update
+    decay: float = 0.99  # its factor per PPO update
+    passes: int = 1  # over the rollout's states after each update
+
+    def __post_init__(self) -> None:
+        check_expert(self.expert, "anchor.expert")
+        number("anchor.weight", self.weight, 0.0, 100.0, lo_open=True)
+        number("anchor.decay", self.decay, 0.0, 1.0, lo_open=True)
+        whole_number("anchor.passes", self.passes, 1, 100)
+
+    @classmethod
+    def from_mapping(cls, data: Any) -> AnchorConfig:
+        """The checked settings from the YAML mapping (unknown keys named)."""
+        return section_from_mapping(cls, "anchor", data)
+
+
+class ExpertLabelLog(VecEnvWrapper):
+    """Records the workers' ``expert_action()`` for every observation the vector environment
+    returns (at reset and after each step), the last ``size + 1`` of them: enough to label a
+    rollout of ``size`` steps, whose first state came from the step before it."""
+
+    def __init__(self, venv: Any, size: int) -> None:
+        super().__init__(venv)
+        self._log: deque[np.ndarray] = deque(maxlen=size + 1)
+
+    def _record(self) -> None:
+        self._log.append(np.asarray(self.venv.env_method("expert_action"), dtype=np.float32))
+
+    def reset(self) -> Any:
+        obs = self.venv.reset()
+        self._record()
+        return obs
+
+    def step_wait(self) -> Any:
+        result = self.venv.step_wait()
+        self._record()
+        return result
+
+    def rollout_labels(self, steps: int) -> np.ndarray:
+        """The labels of the states of the rollout of ``steps`` steps just collected, (steps,
+        workers, act): the states SB3 stored, each one the observation before its step."""
+        if len(self._log) < steps + 1:
+            raise RuntimeError(f"{len(self._log)} labels recorded, {steps + 1} needed")
+        return np.stack(list(self._log)[-(steps + 1) : -1])
+
+
+class AnchoredPPO(MirrorPPO):
+    """:class:`~agents.mirror_ppo.MirrorPPO` plus the cloning step after each update (see the
+    module docstring). ``label_log``: the :class:`ExpertLabelLog` inside the training
+    environment; ``anchor``: its settings. Saved models load as a plain PPO."""
+
+    def __init__(self, *args: Any, label_log: ExpertLabelLog | None = None,
+                 anchor: AnchorConfig | None = None, **kwargs: Any) -> None:  # fmt: skip
+        self.label_log = label_log
+        self.anchor = anchor or AnchorConfig()
+        self.anchor_updates = 0  # saved with the model: a resumed run goes on decaying
+        super().__init__(*args, **kwargs)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "label_log", "anchor"]
+
+    def train(self) -> None:
+        super().train()
+        if self.label_log is None:
+            return
+        lr = self.learning_rate_now() * self.anchor.weight * self.anchor.decay**self.anchor_updates
+        self.logger.record("train/anchor_loss", self.clone_step(self.rollout_labels(), lr))
+        self.logger.record("train/anchor_lr", lr)
+        self.anchor_updates += 1
+
+    def rollout_labels(self) -> np.ndarray:
+        """The expert's labels in the order of the rollout buffer's observations, (n, act)."""
+        labels = self.label_log.rollout_labels(self.n_steps)
+        if self.rollout_buffer.generator_ready:  # PPO's update flattened the buffer by worker
+            labels = labels.swapaxes(0, 1)
+        return labels.reshape(-1, labels.shape[-1])
+
+    def clone_step(self, labels: np.ndarray, learning_rate: float) -> float:
+        """``anchor.passes`` passes fitting the mean action on the rollout's states to
+        ``labels`` (n, act); returns the mean squared difference before them."""
+        import torch
+
+        obs = self._rollout_states()
+        with torch.no_grad():
+            mean = self.policy.get_distribution(torch.as_tensor(obs)).distribution.mean
+            before = float(torch.nn.functional.mse_loss(mean, torch.as_tensor(labels)))
+        fit = Fit(self.anchor.passes, learning_rate, self.batch_size)
+        fit_actor(self.policy, obs, labels, fit, np.random.default_rng(self.num_timesteps))
+        return before

@@ -1,0 +1,133 @@
+"""PPO held near an expert by a decaying cloning step (``agents/anchored_ppo.py``, ``train.py``'s
+``anchor`` section), and the expert's labels it reads (``agents.imitation.ExpertLabels``)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from tiny_run import TINY
+
+import skidsteer_env  # noqa: F401  (registers the environment)
+from skidsteer_env.envs import ENV_ID
+
+# episodes of 1.5 s (30 steps at 20 Hz): rollouts of 64 steps cross resets
+OPTIONS = {"course": "random", "random_length": 60.0, "max_episode_time": 1.5,
+           "start_perturbation": {"lateral_m": 0.5, "heading_deg": 3.0}}  # fmt: skip
+
+
+class ObservationExpert(gym.Wrapper):
+    """An expert whose label is a known function of the observation it is asked in."""
+
+    def reset(self, **kwargs):
+        self._obs, info = self.env.reset(**kwargs)
+        return self._obs, info
+
+    def step(self, action):
+        self._obs, *rest = self.env.step(action)
+        return (self._obs, *rest)
+
+    def expert_action(self) -> np.ndarray:
+        return label_of(self._obs[None])[0]
+
+
+def label_of(obs: np.ndarray) -> np.ndarray:
+    return np.tanh(obs[:, :2]).astype(np.float32)
+
+
+def _model(make_worker, n_envs: int = 1, **anchor):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.anchored_ppo import AnchorConfig, AnchoredPPO, ExpertLabelLog
+
+    log = ExpertLabelLog(DummyVecEnv([make_worker] * n_envs), 64)
+    model = AnchoredPPO("MlpPolicy", log, n_steps=64, batch_size=32, learning_rate=1e-3, seed=0,
+                        device="cpu", label_log=log, anchor=AnchorConfig(**anchor))  # fmt: skip
+    return model, log
+
+
+def test_rollout_labels_belong_to_the_states_in_the_buffer_across_workers_and_resets():
+    model, _ = _model(lambda: ObservationExpert(gym.make(ENV_ID, **OPTIONS)), n_envs=2)
+    model.learn(256)  # two updates of 64 steps x 2 workers; each flattens the buffer by worker
+    obs = model._rollout_states()
+    assert model.rollout_buffer.episode_starts.sum() >= 2  # the rollout crossed resets
+    np.testing.assert_allclose(model.rollout_labels(), label_of(obs), atol=1e-6)
+    assert model.anchor_updates == 2
+
+
+def test_the_cloning_step_takes_the_policy_to_the_navigator_s_actions():
+    import torch
+
+    from agents.imitation import ExpertLabels
+
+    # a negligible step inside learn(): the step under test starts from the biased policy
+    model, _ = _model(lambda: ExpertLabels(gym.make(ENV_ID, **OPTIONS)), passes=30, weight=1e-6)
+    with torch.no_grad():
+        model.policy.action_net.bias.copy_(torch.tensor([-0.6, 0.6]))  # far from driving
+    model.learn(64)
+    labels = model.rollout_labels()
+    before = model.clone_step(labels, 3e-3)
+    after = model.clone_step(labels, 0.0)  # the loss now, without a step (Adam at rate 0)
+    assert before > 0.1
+    assert after < 0.1 * before
+
+
+def test_the_expert_is_queried_once_per_state_however_often_it_is_asked():
+    from agents.imitation import ExpertLabels
+
+    def drive(asks: int) -> np.ndarray:
+        env = ExpertLabels(gym.make(ENV_ID, **OPTIONS | {"max_episode_time": 10.0}))
+        env.reset(seed=3)
+        labels = []
+        for _ in range(40):
+            label = [env.expert_action() for _ in range(asks)]
+            labels.append(label[0])
+            np.testing.assert_array_equal(label[-1], label[0])
+            env.step(label[0])
+        return np.array(labels)
+
+    # the navigator's integrators advance once per state: the drive does not depend on asks
+    np.testing.assert_array_equal(drive(1), drive(3))
+
+
+def test_train_with_an_anchor_goes_on_decaying_after_a_resume(tmp_path):
+    from stable_baselines3 import PPO
+
+    import train
+
+    args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
+            "--set", "anchor.expert=navigator:slip_limit=0.5", "--set", "anchor.decay=0.5",
+            "--set", "mirror_passes=1", "--set", "checkpoint_freq=64"]  # fmt: skip
+    assert train.main([*args, "--total-timesteps", "128"]) == 0
+    model = PPO.load(tmp_path / "final_model.zip", device="cpu")  # loads as a plain PPO
+    assert (model.num_timesteps, model.anchor_updates) == (128, 2)
+    checkpoint = tmp_path / "checkpoints" / "rl_model_128_steps.zip"
+    # saved after the rollout that reached 128 steps, before the update on it
+    saved = PPO.load(checkpoint, device="cpu").anchor_updates
+    assert saved == 1
+    assert train.main([*args, "--total-timesteps", "256", "--resume", str(checkpoint)]) == 0
+    resumed = PPO.load(tmp_path / "final_model.zip", device="cpu")
+    assert (resumed.num_timesteps, resumed.anchor_updates) == (256, saved + 2)
+
+
+@pytest.mark.parametrize(("extra", "fragment"), [
+    (["--set", "anchor.weight=0"], "anchor.weight"),
+    (["--set", "anchor.decay=1.5"], "anchor.decay"),
+    (["--set", "anchor.passes=0"], "anchor.passes"),
+    (["--set", "anchor.expert=pilot"], "anchor.expert"),
+    (["--set", "anchor.expert=navigator:slip_limit=2"], "slip_limit"),
+    (["--set", "anchor.epochs=3"], "anchor.epochs"),
+    (["--set", "anchor.expert=assets/policies/ppo_residual/model.zip",
+      "--set", "env.action_type=six"], "anchor.expert"),
+    (["--config", "agents/ppo_pure_dagger.yaml", "--set", "anchor.expert=navigator:slip_limit=0.5"],
+     "the same expert"),
+    (["--algo", "sac", "--config", "agents/sac.yaml", "--set", "anchor.weight=1"], "ppo only"),
+])  # fmt: skip
+def test_bad_anchor_settings_are_refused_before_anything_is_written(tmp_path, capsys, extra,
+                                                                   fragment):  # fmt: skip
+    import train
+
+    out = tmp_path / "o"
+    assert train.main(["--out", str(out), *extra]) == 2
+    assert fragment in capsys.readouterr().err
+    assert not out.exists()
