@@ -274,9 +274,9 @@ def main(argv: list[str] | None = None) -> int:
     eval_env = DummyVecEnv([make_env(eval_kwargs, args.seed + 99, 0)])
     anchored = None
     if anchor is not None:
-        from agents.anchored_ppo import ExpertLabelLog
+        from agents.anchored_ppo import ExpertLabelLog, SameDepth
 
-        venv = ExpertLabelLog(venv, cfg["n_steps"])
+        venv, eval_env = ExpertLabelLog(venv, cfg["n_steps"]), SameDepth(eval_env)
         anchored = {"label_log": venv, "anchor": anchor}
     if cfg["normalize"]:
         if args.resume:

@@ -83,6 +83,18 @@ class ExpertLabelLog(VecEnvWrapper):
         return np.stack(list(self._log)[-(steps + 1) : -1])
 
 
+class SameDepth(VecEnvWrapper):
+    """A wrapper that changes nothing, around the evaluation environment when the training one
+    has an :class:`ExpertLabelLog`: SB3's ``sync_envs_normalization`` walks the two wrapper
+    stacks level by level and needs them the same depth."""
+
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_wait(self) -> Any:
+        return self.venv.step_wait()
+
+
 class AnchoredPPO(MirrorPPO):
     """:class:`~agents.mirror_ppo.MirrorPPO` plus the cloning step after each update (see the
     module docstring). ``label_log``: the :class:`ExpertLabelLog` inside the training

@@ -90,14 +90,15 @@ def test_the_expert_is_queried_once_per_state_however_often_it_is_asked():
     np.testing.assert_array_equal(drive(1), drive(3))
 
 
-def test_train_with_an_anchor_goes_on_decaying_after_a_resume(tmp_path):
+def test_train_with_an_anchor_evaluates_and_goes_on_decaying_after_a_resume(tmp_path):
     from stable_baselines3 import PPO
 
     import train
 
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
             "--set", "anchor.expert=navigator:slip_limit=0.5", "--set", "anchor.decay=0.5",
-            "--set", "mirror_passes=1", "--set", "checkpoint_freq=64"]  # fmt: skip
+            "--set", "mirror_passes=1", "--set", "checkpoint_freq=64",
+            "--set", "eval_freq=128", "--set", "eval_max_distance=20.0"]  # fmt: skip
     assert train.main([*args, "--total-timesteps", "128"]) == 0
     model = PPO.load(tmp_path / "final_model.zip", device="cpu")  # loads as a plain PPO
     assert (model.num_timesteps, model.anchor_updates) == (128, 2)
@@ -108,6 +109,7 @@ def test_train_with_an_anchor_goes_on_decaying_after_a_resume(tmp_path):
     assert train.main([*args, "--total-timesteps", "256", "--resume", str(checkpoint)]) == 0
     resumed = PPO.load(tmp_path / "final_model.zip", device="cpu")
     assert (resumed.num_timesteps, resumed.anchor_updates) == (256, saved + 2)
+    assert len(np.load(tmp_path / "evaluations.npz")["timesteps"]) == 2  # at 128 and 256
 
 
 @pytest.mark.parametrize(("extra", "fragment"), [
