@@ -4,10 +4,15 @@ recorded after the clay fix (issue 14 part 4, commit b98394e: the tire's own fle
 soft soil; those 300 m are lean clay, where the hand-wired simulator's vehicle lost nothing).
 
 ``tests/data/reference_runs.json`` holds a SHA-256 prefix of every recorded signal column of
-those runs (float64 bytes). Columns added since (new signals) are not compared; a column that
-went missing or changed in any bit fails. PyBullet and numba results are reproducible on one
-kind of machine; a different CPU or libm could change the last bits. To re-record a case on
-purpose (the reason in the commit): ``python tests/test_reference_runs.py CASE``.
+those runs (float64 bytes), per kind of CPU. PyBullet and numba results are reproducible on one
+kind of machine, not across them: numba compiles for the host CPU (LLVM's name for it, e.g.
+``znver3``), whose instruction set changes the last bits (fused multiply-adds), and a run of
+1500 steps carries them into every signal. The first record, from an Intel Xeon machine, has no
+CPU name. A run passes when it matches a record in every column the record has (columns added
+since are not compared); on a CPU with its own record it must match that one, and on a CPU
+with none that matches no record, the test is skipped, naming the CPU. To record a case on
+purpose (the reason in the commit) for this machine's CPU: ``python
+tests/test_reference_runs.py CASE``.
 
 The runs use the power management they were recorded with, ADVISOR's power follower
 (``power.management.strategy: power-follower``; the default is the SOC-feedback follower since
@@ -45,25 +50,47 @@ def _run(case: str) -> dict[str, np.ndarray]:
     return run_course("perryman-a", options, max_distance=300.0).signals
 
 
+def host_cpu() -> str:
+    """LLVM's name for this machine's CPU, the target numba compiles for."""
+    import llvmlite.binding
+
+    return llvmlite.binding.get_host_cpu_name()
+
+
+def _changed(signals: dict[str, np.ndarray], record: dict[str, str]) -> list[str]:
+    """The recorded columns that differ from ``signals`` (missing ones included)."""
+    return [k for k, d in record.items() if k not in signals or _digest(signals[k]) != d]
+
+
 @pytest.mark.parametrize("case", sorted(REFERENCE))
 def test_effects_off_reproduces_the_hand_wired_simulator(case):
     signals = _run(case)
     expected = REFERENCE[case]
     assert len(signals["time_s"]) == expected["rows"]
-    missing = sorted(set(expected["signals"]) - set(signals))
-    changed = [
-        k for k, d in expected["signals"].items() if k in signals and _digest(signals[k]) != d
-    ]
+    machines = expected["machines"]
+    changed = {cpu: _changed(signals, record) for cpu, record in machines.items()}
+    if any(not c for c in changed.values()):
+        return
+    cpu = host_cpu()
+    if cpu not in machines:
+        pytest.skip(
+            f"no reference run for this CPU ({cpu}), and it matches none of "
+            f"{sorted(machines)}: record one with python tests/test_reference_runs.py"
+        )
+    missing = sorted(set(machines[cpu]) - set(signals))
     assert not missing, f"signals no longer recorded: {missing}"
-    assert not changed, f"signals that differ from the reference run: {changed}"
+    assert not changed[cpu], f"signals that differ from the reference run: {changed[cpu]}"
 
 
 def _record(case: str) -> None:
-    """Re-record ``case`` (the columns it had; on purpose only, see the module docstring)."""
+    """Record ``case`` for this machine's CPU (the columns of the first record; on purpose only,
+    see the module docstring)."""
     signals = _run(case)
     entry = REFERENCE[case]
-    entry["rows"] = len(signals["time_s"])
-    entry["signals"] = {k: _digest(signals[k]) for k in entry["signals"]}
+    if len(signals["time_s"]) != entry["rows"]:
+        raise SystemExit(f"{case}: {len(signals['time_s'])} rows, the records have {entry['rows']}")
+    columns = next(iter(entry["machines"].values()))
+    entry["machines"][host_cpu()] = {k: _digest(signals[k]) for k in columns}
     REFERENCE_FILE.write_text(json.dumps(REFERENCE, indent=1))
 
 
