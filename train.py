@@ -42,6 +42,7 @@ from typing import Any
 import yaml
 
 from agents.policies import normalisation_stats
+from agents.settings import ppo_only
 from agents.warm_start import check_saved_model, warm_start
 from skidsteer_env.cli import count_arg, seed_arg
 from skidsteer_env.config.base import apply_overrides, load_yaml
@@ -154,11 +155,9 @@ def _mirror_maps(venv) -> tuple:
 def _check_mirror(cfg: dict[str, Any]) -> None:
     """``mirror_passes``: a whole number of passes, for PPO only (a ConfigError otherwise)."""
     from skidsteer_env.envs.options import whole_number
-    from skidsteer_env.errors import ConfigError
 
-    passes = whole_number("mirror_passes", cfg.get("mirror_passes") or 0, 0, 100)
-    if passes and cfg["algo"] != "ppo":
-        raise ConfigError("train.py", "mirror_passes", f"set for {cfg['algo']}", "ppo only")
+    if whole_number("mirror_passes", cfg.get("mirror_passes") or 0, 0, 100):
+        ppo_only(cfg, "mirror_passes")
 
 
 def _check_train_extra() -> None:
@@ -365,8 +364,7 @@ def _imitation(cfg: dict[str, Any]):
     from agents.imitation import ImitationConfig, check_expert_for
     from skidsteer_env.errors import ConfigError
 
-    if cfg["algo"] != "ppo":
-        raise ConfigError("train.py", "imitation", f"set for {cfg['algo']}", "ppo only")
+    ppo_only(cfg, "imitation")
     if not cfg["normalize"]:  # the rounds read raw observations back from VecNormalize
         raise ConfigError("train.py", "imitation", "set with normalize: false", "normalize: true")
     imitation = ImitationConfig.from_mapping(cfg["imitation"])
@@ -380,10 +378,8 @@ def _anchor(cfg: dict[str, Any]):
         return None
     from agents.anchored_ppo import AnchorConfig
     from agents.imitation import check_expert_for
-    from skidsteer_env.errors import ConfigError
 
-    if cfg["algo"] != "ppo":
-        raise ConfigError("train.py", "anchor", f"set for {cfg['algo']}", "ppo only")
+    ppo_only(cfg, "anchor")
     anchor = AnchorConfig.from_mapping(cfg["anchor"])
     check_expert_for(anchor.expert, cfg["env"].get("action_type", "sides"), "anchor.expert")
     return anchor

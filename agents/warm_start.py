@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.policies import normalisation_stats
+from agents.settings import ppo_only
 from skidsteer_env.envs.options import number
 from skidsteer_env.errors import ConfigError, SkidSteerError
 
@@ -76,8 +77,7 @@ def warm_start(cfg: dict[str, Any]) -> WarmStart | None:
         raise ConfigError("train.py", "init_from", "set with an imitation section",
                           "one start for the policy: init_from or imitation")  # fmt: skip
     if log_std is not None:
-        if cfg["algo"] != "ppo":
-            raise ConfigError("train.py", "init_log_std", f"set for {cfg['algo']}", "ppo only")
+        ppo_only(cfg, "init_log_std")
         log_std = number("init_log_std", log_std, -10.0, 2.0)
     path = Path(cfg["init_from"])
     check_saved_model("init_from", path, cfg["normalize"])
