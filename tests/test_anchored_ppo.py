@@ -6,7 +6,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from tiny_run import TINY
+from tiny_run import TINY, assert_refused
 
 import skidsteer_env  # noqa: F401  (registers the environment)
 from skidsteer_env.envs import ENV_ID
@@ -127,9 +127,5 @@ def test_train_with_an_anchor_evaluates_and_goes_on_decaying_after_a_resume(tmp_
 ])  # fmt: skip
 def test_bad_anchor_settings_are_refused_before_anything_is_written(tmp_path, capsys, extra,
                                                                    fragment):  # fmt: skip
-    import train
-
     out = tmp_path / "o"
-    assert train.main(["--out", str(out), *extra]) == 2
-    assert fragment in capsys.readouterr().err
-    assert not out.exists()
+    assert_refused(["--out", str(out), *extra], out, capsys, fragment)

@@ -9,6 +9,7 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+from tiny_run import assert_refused
 
 import skidsteer_env  # noqa: F401  (registers the environment)
 from agents.imitation import ExpertLabels, ImitationConfig, discounted_returns, mirrored
@@ -121,11 +122,9 @@ def test_imitation_that_cannot_run_is_refused_before_anything_is_written(
 ):
     import train
 
-    args = ["--config", str(train.AGENTS / "ppo_pure_dagger.yaml"), "--out", str(tmp_path / "o"),
-            *extra]  # fmt: skip
-    assert train.main(args) == 2
-    assert fragment in capsys.readouterr().err
-    assert not (tmp_path / "o").exists()
+    out = tmp_path / "o"
+    args = ["--config", str(train.AGENTS / "ppo_pure_dagger.yaml"), "--out", str(out), *extra]
+    assert_refused(args, out, capsys, fragment)
 
 
 def _navigator_states(env_kwargs: dict, steps: int) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from tiny_run import TINY
+from tiny_run import TINY, assert_refused
 
 import skidsteer_env  # noqa: F401  (registers the environment)
 from skidsteer_env.envs import ENV_ID
@@ -84,9 +84,5 @@ def test_train_with_mirror_passes_logs_the_mirror_loss_and_saves_a_plain_ppo(tmp
 ])  # fmt: skip
 def test_bad_mirror_settings_are_refused_before_anything_is_written(tmp_path, capsys, extra,
                                                                     fragment):  # fmt: skip
-    import train
-
     out = tmp_path / "o"
-    assert train.main(["--out", str(out), *extra]) == 2
-    assert fragment in capsys.readouterr().err
-    assert not out.exists()
+    assert_refused(["--out", str(out), *extra], out, capsys, fragment)

@@ -7,7 +7,7 @@ import pickle
 
 import numpy as np
 import pytest
-from tiny_run import TINY
+from tiny_run import TINY, assert_refused
 
 pytest.importorskip("stable_baselines3")
 
@@ -88,9 +88,7 @@ def test_a_warm_start_that_cannot_fit_is_refused_before_anything_is_written(
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(out),
             "--total-timesteps", "1000", "--set", f"init_from={saved}",
             *extra]  # fmt: skip
-    assert train.main(args) == 2
-    assert fragment in capsys.readouterr().err
-    assert not out.exists()
+    assert_refused(args, out, capsys, fragment)
 
 
 def test_init_log_std_and_imitation_need_init_from_alone(saved, tmp_path, capsys):
