@@ -74,8 +74,9 @@ def test_navigator_policy_completes_a_short_course_through_the_env():
     env.close()
     assert info["outcome"] == "completed" and terminated
     assert terms["terminal"] > 0
-    assert set(terms) == {"progress", "cross_track", "heading", "energy", "attitude",
-                          "action_rate", "overspeed", "underspeed", "terminal"}  # fmt: skip
+    assert set(terms) == {"progress", "cross_track", "cross_track_per_metre", "heading",
+                          "energy", "attitude", "action_rate", "overspeed", "underspeed",
+                          "terminal"}  # fmt: skip
 
 
 def test_random_actions_for_thousands_of_steps_give_no_nan():
@@ -341,6 +342,46 @@ def test_underspeed_makes_a_slow_course_cost_what_the_capped_progress_does_not()
     per_step = slow[1] / slow[2]
     assert -0.6 < per_step < -0.4  # about -(6 - 3) / 6 on average (with the start from rest)
     assert slow[1] < 3 * fast[1]
+
+
+def _straight_offset_run(torque: float) -> dict[str, float]:
+    """Equal torque on both sides from 0.4 m (at most) left or right of the flat course's
+    straight path, with a 10 m/s target the run stays under: the sums of the two tracking
+    terms over 40 m, the steps taken and the mean |lateral error| (m)."""
+    env = gym.make(ENV_ID, course="flat", target_speed=10.0, max_distance=40.0,
+                   start_perturbation={"lateral_m": 0.4}, max_episode_time=60.0,
+                   reward={"cross_track": 1.0, "cross_track_per_metre": 1.0})  # fmt: skip
+    _, info = env.reset(seed=0)
+    target_step_m = 10.0 * env.unwrapped.step_time
+    sums = {"cross_track": 0.0, "cross_track_per_metre": 0.0, "steps": 0, "abs_e": 0.0}
+    done = False
+    while not done:
+        _, _, terminated, truncated, info = env.step(np.full(2, torque, dtype=np.float32))
+        done = terminated or truncated
+        sums["steps"] += 1
+        sums["abs_e"] += abs(info["cross_track_m"])
+        for k in ("cross_track", "cross_track_per_metre"):
+            sums[k] += info["reward_terms"][k]
+    env.close()
+    assert info["outcome"] == "completed"
+    sums["abs_e"] /= sums["steps"]
+    sums["target_step_m"] = target_step_m
+    return sums
+
+
+def test_cross_track_per_metre_costs_the_same_at_any_speed_where_the_per_step_term_does_not():
+    """Driving straight, off the path by a steady offset, at two speeds under the target: the
+    per-step term sums to -|e| x steps, so the slower run pays in proportion to its time; the
+    per-metre term sums to -|e| x distance / (target x step time) at either speed."""
+    fast, slow = _straight_offset_run(0.25), _straight_offset_run(0.05)
+    assert slow["steps"] > 2 * fast["steps"]
+    assert fast["abs_e"] > 0.05 and slow["abs_e"] == pytest.approx(fast["abs_e"], rel=0.1)
+    for run in (fast, slow):
+        assert run["cross_track"] == pytest.approx(-run["abs_e"] * run["steps"], rel=1e-6)
+        per_metre = -run["abs_e"] * 40.0 / run["target_step_m"]
+        assert run["cross_track_per_metre"] == pytest.approx(per_metre, rel=0.1)
+    assert slow["cross_track"] < 2 * fast["cross_track"]
+    assert slow["cross_track_per_metre"] == pytest.approx(fast["cross_track_per_metre"], rel=0.1)
 
 
 def test_error_integrals_sum_the_speed_and_lateral_errors_until_their_limits():

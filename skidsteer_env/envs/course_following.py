@@ -59,6 +59,7 @@ Reward per step, each term in ``info["reward_terms"]`` (weights are options):
 |---|---|
 | progress | w * distance gained along the path / (speed target * step time), at most w |
 | cross_track | -w * abs(lateral error) / 1 m |
+| cross_track_per_metre | -w * abs(lateral error) / 1 m * (progress / its weight, if positive) |
 | heading | -w * abs(heading error) / 1 rad |
 | energy | -w * electrical energy drawn from the bus this step / 100 kJ |
 | attitude | -w * (roll and pitch beyond 15 deg, in rad) |
@@ -128,8 +129,8 @@ SENSED = slice(0, OBS_SIZE)  # the entries observation noise applies to
 NUMERICAL_FAILURE = "numerical failure"
 INTEGRAL_LIMITS = np.array([10.0, 5.0])  # speed error (m/s) x s, lateral error (m) x s
 REWARD_TERMS = (
-    "progress", "cross_track", "heading", "energy", "attitude", "action_rate", "overspeed",
-    "underspeed",
+    "progress", "cross_track", "cross_track_per_metre", "heading", "energy", "attitude",
+    "action_rate", "overspeed", "underspeed",
 )  # fmt: skip
 
 
@@ -327,13 +328,16 @@ class CourseFollowingEnv(gym.Env):
         target = self.speed_target
         gained = e.s - self._s_prev
         progress = min(gained, target * dt)
+        progress_fraction = progress / (target * dt)
+        advance = max(progress_fraction, 0.0)  # of a step at the target; 0 going back
         self._s_prev = e.s
         roll, pitch = float(st.rpy[0]), float(st.rpy[1])
         excess = max(abs(roll) - math.radians(15.0), 0) + max(abs(pitch) - math.radians(15.0), 0)
         w = cfg.reward
         terms = {
-            "progress": w.progress * progress / (target * dt),
+            "progress": w.progress * progress_fraction,
             "cross_track": -w.cross_track * abs(e.cross_track),
+            "cross_track_per_metre": -w.cross_track_per_metre * abs(e.cross_track) * advance,
             "heading": -w.heading * abs(e.heading),
             "energy": -w.energy * energy_j / 1e5,
             "attitude": -w.attitude * excess,

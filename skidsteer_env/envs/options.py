@@ -38,6 +38,10 @@ class RewardWeights:
 
     progress: float = 1.0
     cross_track: float = 0.5
+    # 0 by default, as overspeed. The per-step cross_track sums to w x mean |e| x time / step,
+    # so driving faster cuts it; charged per metre of capped progress, |e| sums to w x (integral
+    # of |e| ds) / (target x step time) at any speed, as the benchmark's tracking figure does.
+    cross_track_per_metre: float = 0.0
     heading: float = 0.3
     energy: float = 0.05
     attitude: float = 1.0
