@@ -118,6 +118,19 @@ class SB3Policy:
     ``train.py`` writes beside the model; an evaluation environment must be made with them. The
     training distribution (course, randomisation, lengths, start perturbation, observation
     noise) is not among them: an evaluation sets its own conditions.
+
+    ``mirror_average: true`` in that ``config.yaml`` makes the policy act as the mirror average
+    of its network: ``(a(s) + P a(M s)) / 2``, with ``M`` and ``P`` the environment's mirror
+    maps of observation and action (``CourseFollowingEnv.mirror_maps``). That policy is
+    exactly left-right symmetric whatever the network learned. Why it matters: a network's
+    small asymmetry (the part of the torque difference left and right that is even under the
+    mirror) is a steady yaw moment, and where the steering's gain on the lateral error is low
+    (soft soil, straights) the vehicle settles off the path until the gain balances it: ppo-v8
+    held -5.4 cm on perryman-3's straights from an asymmetry of 0.12 of the maximum torque
+    (TRAINING.md). Abdolhosseini et al. (2019, "On Learning Symmetric Locomotion", MIG) compare
+    this kind of symmetry by construction with the mirror loss (``mirror_ppo``). Deterministic
+    actions only (a stochastic call raises ValueError: the average of two samples is not a
+    sample of the policy).
     """
 
     ENV_KEYS = ("action_type", "residual_scale", "control_rate", "observation_extras", "reward")
@@ -138,12 +151,16 @@ class SB3Policy:
         else:
             raise ValueError(f"{path} is not a PPO or SAC model: {last}")
         self.env_kwargs: dict[str, Any] = {}
+        self.mirror: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         config = path.with_name("config.yaml")
         if config.is_file():
             from skidsteer_env.config.base import load_yaml
 
-            env = load_yaml(config).get("env", {})
+            settings = load_yaml(config)
+            env = settings.get("env", {})
             self.env_kwargs = {k: env[k] for k in self.ENV_KEYS if k in env}
+            self.mirror = _mirror_if_asked(settings.get("mirror_average", False), config,
+                                           self.env_kwargs)  # fmt: skip
         self.obs_rms = None
         stats = normalisation_stats(path)
         if stats.is_file():
@@ -155,13 +172,38 @@ class SB3Policy:
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = np.asarray(observation, dtype=np.float32)
-        if self.obs_rms is not None:
-            obs = np.clip(
-                (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
-                -self.clip_obs,
-                self.clip_obs,
-            ).astype(np.float32)
-        return self.model.predict(obs, state, episode_start, deterministic)
+        if self.mirror is None:
+            return self.model.predict(self._normalised(obs), state, episode_start, deterministic)
+        if not deterministic:
+            raise ValueError("a mirror-averaged policy acts deterministically only")
+        perm, sign, action_perm = self.mirror
+        image = (obs[..., perm] * sign).astype(np.float32)
+        action, state = self.model.predict(self._normalised(obs), state, episode_start, True)
+        mirrored, _ = self.model.predict(self._normalised(image), None, episode_start, True)
+        return (0.5 * (action + mirrored[..., action_perm])).astype(action.dtype), state
+
+    def _normalised(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` as the network saw observations in training (VecNormalize's statistics)."""
+        if self.obs_rms is None:
+            return obs
+        return np.clip(
+            (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
+            -self.clip_obs,
+            self.clip_obs,
+        ).astype(np.float32)
+
+
+def _mirror_if_asked(value: Any, config: Path, env_kwargs: dict[str, Any]):
+    """The mirror maps for ``mirror_average: true`` (None for false); a ConfigError naming the
+    file for anything but a boolean."""
+    if not isinstance(value, bool):
+        raise ConfigError(str(config), "mirror_average", repr(value), "true or false")
+    if not value:
+        return None
+    from skidsteer_env.envs.course_following import mirror_maps
+
+    return mirror_maps(env_kwargs.get("action_type", "sides"),
+                       tuple(env_kwargs.get("observation_extras", ())))  # fmt: skip
 
 
 def load_policy(name_or_path: str | os.PathLike, env: Any = None) -> NavigatorPolicy | SB3Policy:

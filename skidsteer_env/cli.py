@@ -673,6 +673,8 @@ def _check_policy(policy: str) -> None:
 
     try:
         SB3Policy(policy)
+    except ConfigError:
+        raise
     except ValueError as exc:
         raise ConfigError(policy, "--policy", str(exc), "a PPO or SAC model .zip") from None
 

@@ -152,7 +152,7 @@ class CourseFollowingEnv(gym.Env):
         self.base_vehicle = with_overrides(base, cfg.overrides) if cfg.overrides else base
         self.residual = cfg.action_type == "residual"
         n_act = 6 if cfg.action_type == "six" else 2
-        extra = {"previous_action": n_act, "speed_ahead": len(LOOKAHEAD_M), "error_integrals": 2}
+        extra = _extra_sizes(n_act)
         n_obs = OBS_SIZE + 2 * self.residual + sum(extra[k] for k in cfg.observation_extras)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-10.0, 10.0, shape=(n_obs,), dtype=np.float32)
@@ -474,30 +474,8 @@ class CourseFollowingEnv(gym.Env):
         return np.array([self.path.speed_at(float(x), self.target_speed) for x in s]) / 25.0
 
     def mirror_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The left-right mirror image of an observation and an action: ``obs[..., perm] *
-        sign`` and ``action[..., action_perm]`` (see "Mirror symmetry" in the module docs).
-        Shapes (n_obs,), (n_obs,), (n_act,)."""
-        n_act = self.action_space.shape[0]
-        action_perm = np.r_[3:6, 0:3] if n_act == 6 else np.array([1, 0])
-        perm = list(range(self.observation_space.shape[0]))
-        sign = np.ones(len(perm))
-        lateral = [1, 2, 3, 5, 7, 8, *range(10, 19, 2)]  # v_y, r, roll, roll rate, errors, y
-        sign[lateral] = -1.0
-        perm[20:26] = [23, 24, 25, 20, 21, 22]  # wheel speeds, left and right sides swapped
-        n = OBS_SIZE
-        if self.residual:
-            perm[n : n + 2] = [n + 1, n]
-            n += 2
-        for name in self.config.observation_extras:
-            if name == "previous_action":
-                perm[n : n + n_act] = list(n + action_perm)
-                n += n_act
-            elif name == "speed_ahead":
-                n += len(LOOKAHEAD_M)
-            else:  # error_integrals: speed, lateral
-                sign[n + 1] = -1.0
-                n += 2
-        return np.array(perm), sign, action_perm
+        """This environment's :func:`mirror_maps` (its action type and observation extras)."""
+        return mirror_maps(self.config.action_type, self.config.observation_extras)
 
     def _info(self, terms: dict[str, float], outcome: str | None = None) -> dict[str, Any]:
         e, st = self.navigator.errors, self.sim.state
@@ -570,3 +548,37 @@ class CourseFollowingEnv(gym.Env):
         if self.sim is not None:
             self.sim.close()
             self.sim = None
+
+
+def mirror_maps(
+    action_type: str = "sides", observation_extras: tuple[str, ...] | list[str] = ()
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The left-right mirror image of an observation and an action of the environment made
+    with ``action_type`` and ``observation_extras``: ``obs[..., perm] * sign`` and
+    ``action[..., action_perm]`` (see "Mirror symmetry" in the module docs). Shapes (n_obs,),
+    (n_obs,), (n_act,)."""
+    n_act = 6 if action_type == "six" else 2
+    action_perm = np.r_[3:6, 0:3] if n_act == 6 else np.array([1, 0])
+    residual = action_type == "residual"
+    extra = _extra_sizes(n_act)
+    perm = list(range(OBS_SIZE + 2 * residual + sum(extra[k] for k in observation_extras)))
+    sign = np.ones(len(perm))
+    lateral = [1, 2, 3, 5, 7, 8, *range(10, 19, 2)]  # v_y, r, roll, roll rate, errors, y
+    sign[lateral] = -1.0
+    perm[20:26] = [23, 24, 25, 20, 21, 22]  # wheel speeds, left and right sides swapped
+    n = OBS_SIZE
+    if residual:
+        perm[n : n + 2] = [n + 1, n]
+        n += 2
+    for name in observation_extras:
+        if name == "previous_action":
+            perm[n : n + n_act] = list(n + action_perm)
+        elif name == "error_integrals":  # speed, lateral
+            sign[n + 1] = -1.0
+        n += extra[name]
+    return np.array(perm), sign, action_perm
+
+
+def _extra_sizes(n_act: int) -> dict[str, int]:
+    """Entries of each ``observation_extras`` name, with ``n_act`` actions."""
+    return {"previous_action": n_act, "speed_ahead": len(LOOKAHEAD_M), "error_integrals": 2}
