@@ -17,16 +17,18 @@ from skidsteer_env.errors import ConfigError
 SHIPPED = Path(__file__).parents[1] / "assets/policies/ppo_pure"
 
 
-def _policy(tmp_path: Path, mirror_average=None):
-    """The shipped pure policy's files in ``tmp_path``, ``mirror_average`` added to its config."""
+def _policy(folder: Path, mirror_average: object = False):
+    """The shipped pure policy's files in ``folder``, its config's ``mirror_average`` set."""
+    import yaml
+
     from agents import SB3Policy
 
-    for name in ("model.zip", "vecnormalize.pkl", "config.yaml"):
-        shutil.copy(SHIPPED / name, tmp_path / name)
-    if mirror_average is not None:
-        config = tmp_path / "config.yaml"
-        config.write_text(config.read_text() + f"\nmirror_average: {mirror_average}\n")
-    return SB3Policy(tmp_path / "model.zip")
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in ("model.zip", "vecnormalize.pkl"):
+        shutil.copy(SHIPPED / name, folder / name)
+    config = yaml.safe_load((SHIPPED / "config.yaml").read_text())
+    (folder / "config.yaml").write_text(yaml.safe_dump(config | {"mirror_average": mirror_average}))
+    return SB3Policy(folder / "model.zip")
 
 
 def _straight_drive(policy) -> tuple[str, np.ndarray]:
@@ -47,16 +49,11 @@ def test_a_mirror_averaged_policy_drives_a_symmetric_straight_exactly_on_the_pat
     """A straight on flat ground, started on the path: the state is its own mirror image, so a
     symmetric policy's two torques are equal and the vehicle cannot leave the line (to
     rounding). The network alone has a preferred side and drifts centimetres off it."""
-    plain_outcome, plain = _straight_drive(_policy(_mk(tmp_path / "plain")))
-    outcome, averaged = _straight_drive(_policy(_mk(tmp_path / "avg"), "true"))
+    plain_outcome, plain = _straight_drive(_policy(tmp_path / "plain"))
+    outcome, averaged = _straight_drive(_policy(tmp_path / "avg", True))
     assert plain_outcome == outcome == "completed"
     assert np.max(np.abs(plain)) > 5e-3
     assert np.max(np.abs(averaged)) < 1e-9
-
-
-def _mk(folder: Path) -> Path:
-    folder.mkdir(parents=True, exist_ok=True)
-    return folder
 
 
 def test_its_action_in_a_mirrored_state_is_the_mirror_of_its_action(tmp_path):
@@ -64,7 +61,7 @@ def test_its_action_in_a_mirrored_state_is_the_mirror_of_its_action(tmp_path):
     network alone does not have."""
     from skidsteer_env.envs.course_following import mirror_maps
 
-    averaged, plain = _policy(_mk(tmp_path / "avg"), "true"), _policy(_mk(tmp_path / "plain"))
+    averaged, plain = _policy(tmp_path / "avg", True), _policy(tmp_path / "plain")
     env = gym.make(ENV_ID, course="random", random_length=60.0, random_difficulty=1.0,
                    start_perturbation={"lateral_m": 0.5, "heading_deg": 3.0},
                    **averaged.env_kwargs)  # fmt: skip
@@ -86,8 +83,8 @@ def test_its_action_in_a_mirrored_state_is_the_mirror_of_its_action(tmp_path):
 
 def test_bad_mirror_average_settings_are_refused(tmp_path):
     with pytest.raises(ConfigError, match="mirror_average.*true or false"):
-        _policy(tmp_path, "'yes'")
-    policy = _policy(_mk(tmp_path / "ok"), "true")
+        _policy(tmp_path / "bad", "yes")
+    policy = _policy(tmp_path / "ok", True)
     with pytest.raises(ValueError, match="deterministically"):
         policy.predict(
             np.zeros(policy.model.observation_space.shape, np.float32), deterministic=False
