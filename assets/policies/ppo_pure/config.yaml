@@ -22,7 +22,8 @@ env:
     energy: 5.0
     overspeed: 1.0
     underspeed: 1.0
-    cross_track: 15.0
+    cross_track: 0.0
+    cross_track_per_metre: 15.0
 imitation: null
 eval_course: perryman-a
 eval_max_distance: 300.0
@@ -44,7 +45,9 @@ net_arch:
 - 256
 - 256
 log_std_init: -2.0
-init_from: runs/dagger8/imitation_model.zip
+init_from: assets/policies/candidates/dagger8_clone/model.zip
+anchor:
+  expert: navigator
 command:
 - train.py
 - --algo
@@ -52,18 +55,23 @@ command:
 - --config
 - agents/ppo_pure_dagger.yaml
 - --total-timesteps
-- '700000'
+- '500000'
 - --n-envs
 - '2'
 - --seed
 - '0'
 - --out
-- runs/ppo-v7
+- runs/ppo-v9
 - --set
 - imitation=null
 - --set
-- init_from=runs/dagger8/imitation_model.zip
+- init_from=assets/policies/candidates/dagger8_clone/model.zip
 - --set
 - eval_freq=100000
 - --set
-- env.reward.cross_track=15.0
+- env.reward.cross_track=0.0
+- --set
+- env.reward.cross_track_per_metre=15.0
+- --set
+- anchor.expert=navigator
+mirror_average: true
