@@ -59,7 +59,7 @@ Reward per step, each term in ``info["reward_terms"]`` (weights are options):
 |---|---|
 | progress | w * distance gained along the path / (speed target * step time), at most w |
 | cross_track | -w * abs(lateral error) / 1 m |
-| cross_track_per_metre | -w * abs(lateral error) / 1 m * (progress / its weight, if positive) |
+| cross_track_per_metre | -w * abs(lateral error) / 1 m * (progress's fraction, if positive) |
 | heading | -w * abs(heading error) / 1 rad |
 | energy | -w * electrical energy drawn from the bus this step / 100 kJ |
 | attitude | -w * (roll and pitch beyond 15 deg, in rad) |
@@ -67,6 +67,9 @@ Reward per step, each term in ``info["reward_terms"]`` (weights are options):
 | overspeed | -w * (speed along the path over the speed target) / speed target, 0 at or under it |
 | underspeed | -w * (speed target less the speed along the path) / speed target, 0 at or over it |
 | terminal | +w on completing the course, -w on rollover, stuck or leaving the course |
+
+progress's fraction is the distance gained over speed target * step time, at most 1: charged
+per metre, the lateral error sums to the same over a stretch at any speed under the target.
 
 Conditions drawn at each reset (``randomise``, ``start_perturbation``) are in the reset's
 ``info["conditions"]``: chassis mass (kg), CG height offset (m), soil strength and hard-ground
