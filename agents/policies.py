@@ -202,8 +202,8 @@ def _mirror_if_asked(value: Any, config: Path, env_kwargs: dict[str, Any]):
         return None
     from skidsteer_env.envs.course_following import mirror_maps
 
-    return mirror_maps(env_kwargs.get("action_type", "sides"),
-                       tuple(env_kwargs.get("observation_extras", ())))  # fmt: skip
+    layout = ("action_type", "observation_extras")
+    return mirror_maps(**{k: env_kwargs[k] for k in layout if k in env_kwargs})
 
 
 def load_policy(name_or_path: str | os.PathLike, env: Any = None) -> NavigatorPolicy | SB3Policy:

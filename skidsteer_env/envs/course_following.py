@@ -154,9 +154,8 @@ class CourseFollowingEnv(gym.Env):
         base = cfg.vehicle if isinstance(cfg.vehicle, VehicleConfig) else load_vehicle(cfg.vehicle)
         self.base_vehicle = with_overrides(base, cfg.overrides) if cfg.overrides else base
         self.residual = cfg.action_type == "residual"
-        n_act = 6 if cfg.action_type == "six" else 2
-        extra = _extra_sizes(n_act)
-        n_obs = OBS_SIZE + 2 * self.residual + sum(extra[k] for k in cfg.observation_extras)
+        n_act = _action_size(cfg.action_type)
+        n_obs = _observation_size(cfg.action_type, cfg.observation_extras)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-10.0, 10.0, shape=(n_obs,), dtype=np.float32)
         self._fixed_course: Course | None = None
@@ -560,11 +559,11 @@ def mirror_maps(
     with ``action_type`` and ``observation_extras``: ``obs[..., perm] * sign`` and
     ``action[..., action_perm]`` (see "Mirror symmetry" in the module docs). Shapes (n_obs,),
     (n_obs,), (n_act,)."""
-    n_act = 6 if action_type == "six" else 2
+    n_act = _action_size(action_type)
     action_perm = np.r_[3:6, 0:3] if n_act == 6 else np.array([1, 0])
     residual = action_type == "residual"
     extra = _extra_sizes(n_act)
-    perm = list(range(OBS_SIZE + 2 * residual + sum(extra[k] for k in observation_extras)))
+    perm = list(range(_observation_size(action_type, observation_extras)))
     sign = np.ones(len(perm))
     lateral = [1, 2, 3, 5, 7, 8, *range(10, 19, 2)]  # v_y, r, roll, roll rate, errors, y
     sign[lateral] = -1.0
@@ -580,6 +579,17 @@ def mirror_maps(
             sign[n + 1] = -1.0
         n += extra[name]
     return np.array(perm), sign, action_perm
+
+
+def _observation_size(action_type: str, observation_extras: tuple[str, ...] | list[str]) -> int:
+    """Entries of the observation with ``action_type`` and ``observation_extras``."""
+    extra = _extra_sizes(_action_size(action_type))
+    return OBS_SIZE + 2 * (action_type == "residual") + sum(extra[k] for k in observation_extras)
+
+
+def _action_size(action_type: str) -> int:
+    """Entries of the action: one per wheel for ``"six"``, one per side otherwise."""
+    return 6 if action_type == "six" else 2
 
 
 def _extra_sizes(n_act: int) -> dict[str, int]:
