@@ -31,12 +31,14 @@ from typing import Any
 import numpy as np
 
 from skidsteer_env.errors import NumericalFailure
+from skidsteer_env.kernel import kernel
 
 MAX_SPEED_M_S = 100.0
 MAX_RATE_RAD_S = 20.0
 MAX_ARM_ANGLE_RAD = 0.5 * math.pi
 MAX_LOAD_FACTOR = 20.0
 
+_NO_LOADS = np.zeros(1)
 _STATE_FIELDS = ("position", "rpy", "velocity_body", "omega_body", "arm_angle", "wheel_speed")
 
 
@@ -44,9 +46,28 @@ def state_problem(sim: Any) -> str | None:
     """What is unphysical about the simulator's current state (a sentence), or None if nothing.
 
     ``sim`` is a :class:`~skidsteer_env.sim.Simulator` (only ``state``, ``tire_out``, ``cfg``
-    and ``sim_cfg.gravity`` are read).
+    and ``sim_cfg.gravity`` are read). A healthy state is told by one compiled check; only a
+    failing one is examined in Python for the sentence.
     """
     st = sim.state
+    fz = sim.tire_out.fz if sim.tire_out is not None else _NO_LOADS
+    static = sim.cfg.total_mass * sim.sim_cfg.gravity / len(st.wheel_speed)
+    if _healthy(
+        st.position,
+        st.rpy,
+        st.velocity_body,
+        st.omega_body,
+        st.arm_angle,
+        st.wheel_speed,
+        fz,
+        MAX_LOAD_FACTOR * static if static > 0.0 else math.inf,
+    ):
+        return None  # fmt: skip
+    return _problem(sim, st)
+
+
+def _problem(sim: Any, st: Any) -> str | None:
+    """The sentence of :func:`state_problem` for a state that failed its compiled check."""
     for name in _STATE_FIELDS:
         if not np.all(np.isfinite(getattr(st, name))):
             return f"non-finite {name.replace('_', ' ')}"
@@ -74,6 +95,43 @@ def check_state(sim: Any, hint: str = "") -> None:
     problem = state_problem(sim)
     if problem is not None:
         raise NumericalFailure(sim.time, problem, sim.dt, hint)
+
+
+@kernel
+def _all_finite(x):
+    for v in x:  # noqa: SIM110 (numba compiles the loop; a generator in all() it does not)
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@kernel
+def _norm_above(x, limit):
+    return math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) > limit
+
+
+@kernel
+def _healthy(position, rpy, velocity, omega, arm, spin, fz, max_load):
+    """True when every bound of the module holds (the same tests as :func:`_problem`)."""
+    if not (
+        _all_finite(position)
+        and _all_finite(rpy)
+        and _all_finite(velocity)
+        and _all_finite(omega)
+        and _all_finite(arm)
+        and _all_finite(spin)
+        and _all_finite(fz)
+    ):
+        return False  # fmt: skip
+    if _norm_above(velocity, MAX_SPEED_M_S) or _norm_above(omega, MAX_RATE_RAD_S):
+        return False
+    for a in arm:
+        if abs(a) > MAX_ARM_ANGLE_RAD:
+            return False
+    for f in fz:  # noqa: SIM110 (as above)
+        if f > max_load:
+            return False
+    return True
 
 
 class HealthGuard:

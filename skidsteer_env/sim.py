@@ -31,6 +31,7 @@ import pybullet as pb
 
 from skidsteer_env import effects as effect_library
 from skidsteer_env.config import SimConfig, VehicleConfig, load_vehicle, with_overrides
+from skidsteer_env.core_step import CoreStep
 from skidsteer_env.elements.base import STAGES, Build, ForceElement
 from skidsteer_env.elements.loads import Loads
 from skidsteer_env.elements.state import N_QUERIED, SubstepState
@@ -196,6 +197,8 @@ class Simulator:
         for element in self.elements:
             element.bind(build)
         self._after = [e for e in self.elements if type(e).overrides("after_step")]
+        # the core elements alone: their chain in one compiled call (skidsteer_env.core_step)
+        self._core = CoreStep.of(self.elements, st, self.loads, self.ledger)
         self.log_every = max(1, round(1.0 / (self.sim_cfg.log_rate * self.dt)))
         self._ground_h = self._ground_n = None  # read-only answers already in the record
 
@@ -421,7 +424,7 @@ class Simulator:
         # computeForwardKinematics=1 returns, for a fraction of its cost
         wheel_kinematics(st.chassis, st.joints, self._chain, st.wheels)
         if ground:
-            x, y = st.centre[:, 0], st.centre[:, 1]
+            x, y = st.centre_x, st.centre_y
             h, n = self.surface.height_and_normal(x, y)
             if not (h is self._ground_h and n is self._ground_n):
                 st.ground_height[:] = h
@@ -431,7 +434,7 @@ class Simulator:
                 self._ground_h, self._ground_n = (h, n) if constant else (None, None)
             if ground == FULL:
                 self.ground_model.update(x, y)
-                self.terrain.follow(self.client, st.com[0], st.com[1])
+                self.terrain.follow(cid, com[0], com[1])
         self._state = None
 
     @property
@@ -488,14 +491,21 @@ class Simulator:
         if self.recording:
             self.command_log.note(self.time, self.command)
         self._query(FULL)
-        self._close_step()
-        st = self.st
-        for element in self.elements:
-            element.compute(st)
-        self.loads.apply(st.wheels)
-        pb.stepSimulation(self.client)
-        open_step(self.ledger.record, self.loads.record, st.joints, st.wheels, st.chassis)
+        st, core = self.st, self._core
+        if core is not None:
+            if self.ledger.open:
+                for element in self._after:
+                    element.after_step(st)
+            core.run(self.ledger.open)
+            self.loads.push()
+        else:
+            self._close_step()
+            for element in self.elements:
+                element.compute(st)
+            self.loads.apply(st.wheels)
+            open_step(self.ledger.record, self.loads.record, st.joints, st.wheels, st.chassis)
         self.ledger.open = True
+        pb.stepSimulation(self.client)
         self._stepped = True
         self.time += self.dt
         st.time = self.time

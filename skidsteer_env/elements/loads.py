@@ -132,10 +132,14 @@ class Loads:
     def apply(self, wheels: np.ndarray) -> None:
         """Apply this substep's loads (``wheels``: the substep's wheel records, whose axles
         give the couples' axes)."""
-        body, cid = self.body, self.client
         assemble(self.record, self.arm_joint, self.spin_joint, self.couple_parent,
                  self.parent_wheel, wheels, self.joint_total, self.parent_total,
                  self.parent_couple)  # fmt: skip
+        self.push()
+
+    def push(self) -> None:
+        """The PyBullet calls of loads already summed (:func:`assemble`)."""
+        body, cid = self.body, self.client
         apply_force, world = pb.applyExternalForce, pb.WORLD_FRAME
         forces, points = self._forces.tolist(), self._points.tolist()
         for link, force, point in zip(self._force_links, forces, points, strict=True):

@@ -77,6 +77,7 @@ class SubstepState:
         self.brake_torque_applied = j["applied_torque"][spins]
         self.centre, self.wheel_velocity = w["centre"], w["velocity"]
         self.wheel_omega, self.axle = w["omega"], w["axle"]
+        self.centre_x, self.centre_y = self.centre[:, 0], self.centre[:, 1]
         g = self.ground
         self.ground_height, self.ground_normal = g["height"], g["normal"]
         # what elements publish for those after them (reset to empty arrays each build)

@@ -321,7 +321,7 @@ class CourseFollowingEnv(gym.Env):
         problem = state_problem(sim)
         if problem is not None:
             return self._failure(problem)
-        bus = float(sim.power.signals()["bus_power_w"]) if sim.power is not None else 0.0
+        bus = sim.power.bus_power_w if sim.power is not None else 0.0
         energy_j = max(bus, 0.0) * dt
         self._bus_energy += energy_j
         self._update_tracking()

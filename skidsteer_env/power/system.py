@@ -207,6 +207,11 @@ class PowerSystem:
         self._brake_power = float(brake_power_w)
         self._brakes_j += float(brake_power_w) * dt
 
+    @property
+    def bus_power_w(self) -> float:
+        """Electrical power the motors drew from the bus in the last step, W (< 0: regen)."""
+        return self._ws.item(k.L_P_BUS)
+
     def signals(self) -> dict[str, float | np.ndarray]:
         """Last-step values: per-motor arrays (n,) and scalars, SI units in the names."""
         bat, gen, eng = self.battery, self.genset, self.genset.engine

@@ -100,14 +100,21 @@ class DriveRequest(ForceElement):
         self.drive.reset()
         self._last = None
 
+    def take_command(self, st: SubstepState) -> np.ndarray | None:
+        """Read the simulator's present command (a new one): publish its brake request, and
+        return its fixed wheel torques (None: speed targets, tracked every substep)."""
+        cmd = self.sim.command
+        self._last = cmd
+        st.brake_request = self.drive.brakes(cmd)
+        st.braking = bool(st.brake_request.any())
+        fixed = cmd.wheel_torque is not None or cmd.side_speed is None
+        self._fixed = self.drive.torques(cmd, st.spin_rate, st.dt) if fixed else None
+        return self._fixed
+
     def compute(self, st: SubstepState) -> None:
         cmd = self.sim.command
         if cmd is not self._last:  # a new command: its brakes and fixed torques once
-            self._last = cmd
-            st.brake_request = self.drive.brakes(cmd)
-            st.braking = bool(st.brake_request.any())
-            fixed = cmd.wheel_torque is not None or cmd.side_speed is None
-            self._fixed = self.drive.torques(cmd, st.spin_rate, st.dt) if fixed else None
+            self.take_command(st)
         if self._fixed is not None:
             st.torque_request = self._fixed
         else:

@@ -118,23 +118,27 @@ class Drivetrain(ForceElement):
     def compute(self, st: SubstepState) -> None:
         request, speed = st.torque_request, st.spin_rate
         if self.power is None:
-            self.brakes.set(st.brake_request)
             self.torque[:] = request
-        else:
-            brake = st.brake_request
-            if st.braking:
-                request = request - np.sign(speed) * brake
-            out = self.power.step(request, speed, st.dt)
-            friction = out.brake_torque_request_nm
-            if st.braking:
-                slow = np.abs(speed) < self._fade
-                friction = np.maximum(friction, np.where(slow, brake, 0.0))
-            self.brakes.set(friction)
-            self.torque[:] = out.wheel_torque_nm
+            self.set_brakes(st.brake_request, st)
+            return
+        brake = st.brake_request
+        if st.braking:
+            request = request - np.sign(speed) * brake
+        out = self.power.step(request, speed, st.dt)
+        friction = out.brake_torque_request_nm
+        if st.braking:
+            slow = np.abs(speed) < self._fade
+            friction = np.maximum(friction, np.where(slow, brake, 0.0))
+        self.torque[:] = out.wheel_torque_nm
+        self.set_brakes(friction, st)
+
+    def set_brakes(self, friction: np.ndarray, st: SubstepState) -> None:
+        """The friction brakes' capacities (N m) for this substep, after the motor torques."""
+        self.brakes.set(friction)
         st.wheel_torque = self.torque
         self._braked = self.brakes.active
         if self._braked:
-            self._spin_start[:] = speed
+            self._spin_start[:] = st.spin_rate
 
     def after_step(self, st: SubstepState) -> None:
         """Friction brake work of the last step: applied torque times mean wheel spin."""

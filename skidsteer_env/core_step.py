@@ -1,0 +1,202 @@
+"""The core force elements' substep as one compiled call: the fast path of the simulator.
+
+A vehicle whose only computing elements are the core ones (tires, suspension, drive request,
+drivetrain with or without the power system, air drag) has its per-substep chain run by
+:func:`core_kernel`, one numba call instead of one Python call per element and per kernel:
+
+    book the last step (energy.close_step) -> tires -> suspension -> wheel-torque request
+    (fixed torques or the per-wheel speed PI) -> drivetrain (power system step, brake split)
+    -> air drag -> sum the loads (elements.loads.assemble) -> keep them for the ledger
+    (energy.open_step)
+
+It calls the very kernels the elements call, in the same order, and writes the same buffers,
+so a run is bit for bit the run of the element loop (``tests/test_reference_runs.py``; the
+element loop stays the path of every vehicle with an effect that computes). What stays in
+Python is what talks to PyBullet or to Python objects: the command (read only when it changes),
+the friction brakes' motor settings (a call only when they change), and the loads' PyBullet
+calls.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from skidsteer_env.elements.base import ForceElement
+from skidsteer_env.elements.loads import Loads, assemble
+from skidsteer_env.elements.state import SubstepState
+from skidsteer_env.energy import EnergyLedger, close_step, open_step
+from skidsteer_env.kernel import kernel
+from skidsteer_env.power.kernels import power_step
+from skidsteer_env.vehicle.aero import AeroDrag, drag_kernel
+from skidsteer_env.vehicle.drive import DriveRequest, _speed_pi
+from skidsteer_env.vehicle.drivetrain import Drivetrain
+from skidsteer_env.vehicle.suspension import Suspension, suspension_kernel
+from skidsteer_env.vehicle.tire import Tires, tire_kernel
+from skidsteer_env.vehicle.wheels import WHEELS
+
+CORE = (Tires, Suspension, DriveRequest, Drivetrain, AeroDrag)
+_PER_STEP = ("compute", "after_step")
+
+
+class CoreStep:
+    """The fused substep of one simulator's core elements (module docstring).
+
+    Build it with :meth:`of`, which returns None where the element loop must run instead (an
+    element that computes and is not a core one, or a core element twice)."""
+
+    @classmethod
+    def of(
+        cls,
+        elements: list[ForceElement],
+        st: SubstepState,
+        loads: Loads,
+        ledger: EnergyLedger,
+    ) -> CoreStep | None:
+        found: dict[type, ForceElement] = {}
+        for element in elements:
+            kind = type(element)
+            if kind in CORE and kind not in found:
+                found[kind] = element
+            elif any(kind.overrides(m) for m in _PER_STEP):
+                return None
+        if any(kind not in found for kind in CORE[:4]):
+            return None
+        return cls(found, st, loads, ledger)
+
+    def __init__(self, found: dict, st: SubstepState, loads: Loads, ledger: EnergyLedger):
+        self.tires: Tires = found[Tires]
+        self.suspension: Suspension = found[Suspension]
+        self.request: DriveRequest = found[DriveRequest]
+        self.drivetrain: Drivetrain = found[Drivetrain]
+        self.aero: AeroDrag | None = found.get(AeroDrag)
+        self.st, self.loads, self.ledger = st, loads, ledger
+        n = WHEELS.count
+        self.torque_request = np.zeros(n)  # the request of this substep (st.torque_request)
+        self.friction = np.zeros(n)  # friction brake capacities the drivetrain asks for
+        power = self.drivetrain.power
+        self.power_out = np.zeros((2, n))
+        self.workspace = power._ws if power is not None else np.zeros(1)
+        if self.aero is not None:
+            self.aero_k, self.aero_offset = self.aero.k, self.aero.offset
+            self.aero_force, self.aero_point = self.aero.force, self.aero.point
+        else:
+            self.aero_k, self.aero_offset = 0.0, np.zeros(3)
+            self.aero_force = self.aero_point = np.zeros((1, 3))
+        self._left = self._right = 0.0
+        self._speed_mode = False
+        self._soil = self._call = None
+
+    def run(self, close: bool) -> None:
+        """One substep's computation (the loads written, summed and kept for the ledger);
+        ``close``: first book the last step's loads with the present velocities."""
+        st, request, drivetrain = self.st, self.request, self.drivetrain
+        if request.sim.command is not request._last:
+            self._new_command(st)
+        power = drivetrain.power
+        if power is not None:
+            alpha, decay = power.motors._factors(st.dt)
+        else:
+            alpha = decay = 0.0
+        t, s, d, loads = self.tires, self.suspension, request.drive, self.loads
+        if t.soil is not self._soil:
+            self._soil, self._call = t.soil, core_kernel
+        args = (
+            close, self.ledger.record, loads.record, st.joints, st.wheels, st.chassis, st.dt,
+            st.ground, t.params, t.soil, t.tread, t.out, t.scratch, t.force, t.point, t.couple,
+            st.arm_angle, st.arm_rate, s.params, s.out, s.arm_torque,
+            self._speed_mode, self._left, self._right, WHEELS.side, st.spin_rate, d.integral,
+            d.kp, d.ki, d.max_torque, self.torque_request,
+            power is not None, st.braking, st.brake_request, self.workspace, self.power_out,
+            alpha, decay, drivetrain._fade, self.friction, drivetrain.torque,
+            self.aero is not None, self.aero_k, self.aero_offset, self.aero_force,
+            self.aero_point,
+            loads.arm_joint, loads.spin_joint, loads.couple_parent, loads.parent_wheel,
+            loads.joint_total, loads.parent_total, loads.parent_couple,
+        )  # fmt: skip
+        self._call(*args)
+        if self._call is core_kernel:
+            self._call = _entry_point(core_kernel, args)
+        if power is not None:
+            power._out = self.power_out
+            power.time_s += st.dt
+        drivetrain.set_brakes(self.friction, st)
+        st.tire, st.strut = t.out, s.out
+        st.torque_request = self.torque_request
+
+    def _new_command(self, st: SubstepState) -> None:
+        """The request's view of a new command: its brakes, and its torques or speed targets."""
+        request = self.request
+        fixed = request.take_command(st)
+        self._speed_mode = fixed is None
+        if fixed is None:
+            self._left, self._right = request.sim.command.side_speed
+        else:
+            self.torque_request[:] = fixed
+
+
+def _entry_point(dispatcher: Any, args: tuple) -> Callable:
+    """The compiled function ``dispatcher`` runs for ``args``, called without its dispatch.
+
+    numba's dispatcher types every argument at every call, and a structured array goes through
+    its Python ``typeof`` (~0.3 us each; the core kernel takes a dozen). The arguments of one
+    simulator keep their types, all but the tires' soil tables (a tuple that
+    :meth:`Tires.set_soil_tables` replaces), whose change sends the next call back through the
+    dispatcher; so the kernel is looked up once per soil and called directly."""
+    signature = tuple(dispatcher.typeof_pyval(a) for a in args)
+    return dispatcher.overloads[signature].entry_point
+
+
+@kernel
+def core_kernel(
+    close, ledger, loads, joints, wheels, chassis, dt,
+    ground, t_params, soil, tread, t_out, t_scratch, t_force, t_point, t_couple,
+    arm_angle, arm_rate, s_params, s_out, arm_torque,
+    speed_mode, left, right, side, spin_rate, integral, kp, ki, limit, torque_request,
+    has_power, braking, brake, ws, power_out, alpha, decay, fade, friction, torque,
+    has_aero, aero_k, aero_offset, aero_force, aero_point,
+    arm_joint, spin_joint, couple_parent, parent_wheel, joint_total, parent_total, parent_couple,
+):  # fmt: skip
+    """The core chain of one substep (module docstring), in the element loop's order."""
+    if close:
+        close_step(ledger, loads, joints, wheels, chassis, dt)
+    tire_kernel(wheels, ground, t_params, soil, tread, t_out, t_scratch, t_force, t_point,
+                t_couple, dt)  # fmt: skip
+    suspension_kernel(arm_angle, arm_rate, s_params, s_out, arm_torque)
+    if speed_mode:
+        _speed_pi(left, right, side, spin_rate, integral, kp, ki, limit, dt, torque_request)
+    n = torque.shape[0]
+    if has_power:
+        wanted = torque_request.copy()
+        if braking:  # a braking torque against each wheel's rotation
+            for i in range(n):
+                wanted[i] = torque_request[i] - _sign(spin_rate[i]) * brake[i]
+        power_step(wanted, spin_rate, ws, power_out, dt, alpha, decay)
+        for i in range(n):
+            f = power_out[1, i]
+            if braking:  # near standstill the friction brakes hold the whole request
+                floor = brake[i] if abs(spin_rate[i]) < fade else 0.0
+                f = f if f >= floor else floor
+            friction[i] = f
+            torque[i] = power_out[0, i]
+    else:
+        for i in range(n):
+            friction[i] = brake[i]
+            torque[i] = torque_request[i]
+    if has_aero:
+        drag_kernel(chassis, aero_k, aero_offset, aero_force, aero_point)
+    assemble(loads, arm_joint, spin_joint, couple_parent, parent_wheel, wheels, joint_total,
+             parent_total, parent_couple)  # fmt: skip
+    open_step(ledger, loads, joints, wheels, chassis)
+
+
+@kernel
+def _sign(x):
+    """numpy's sign of a float: +0.0 at either zero, NaN at NaN."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return x if x != x else 0.0

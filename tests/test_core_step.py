@@ -1,0 +1,65 @@
+"""The fused core step (skidsteer_env.core_step) is the element loop, bit for bit: every
+recorded signal and the energy books of a run are those of the same run through the force
+elements one by one, on each path the fused kernel has (speed loop, fixed torques, braking with
+regeneration and the friction brakes' fade, soft soil, no power system)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skidsteer_env import core_step
+from skidsteer_env.scenarios import ScenarioOptions, run_scenario
+from skidsteer_env.sim import Simulator
+from skidsteer_env.vehicle.drive import DriveCommand
+
+CASES = {
+    "skid turn (speed loop)": ("skid-turn", None, {"duration": 1.5}, {}),
+    "accel (fixed torques)": ("accel", None, {"speed": 6.0, "duration": 3.0}, {}),
+    "brake (regeneration, fade)": ("brake", None, {"speed": 4.0}, {}),
+    "accel on sand (soil tables)": ("accel", "sand", {"speed": 4.0, "duration": 2.0}, {}),
+    "accel without power system": ("accel", None, {"speed": 6.0, "duration": 2.0},
+                                   {"power": None}),
+}  # fmt: skip
+
+
+def _run(case, element_loop: bool, monkeypatch) -> tuple[dict, dict]:
+    name, terrain, params, overrides = CASES[case]
+    with monkeypatch.context() as m:
+        if element_loop:
+            m.setattr(core_step.CoreStep, "of", classmethod(lambda cls, *args: None))
+        opts = ScenarioOptions(terrain=terrain, params=params, overrides=overrides or None)
+        result = run_scenario(name, opts)
+    return result.signals, result.summary["energy"]
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_fused_core_step_is_the_element_loop_bit_for_bit(case, monkeypatch):
+    fused, fused_energy = _run(case, False, monkeypatch)
+    loop, loop_energy = _run(case, True, monkeypatch)
+    assert list(fused) == list(loop)
+    changed = [k for k in loop if not np.array_equal(fused[k], loop[k], equal_nan=True)]
+    assert changed == []
+    assert fused_energy == loop_energy
+
+
+def test_the_fused_step_runs_where_only_core_elements_compute():
+    with Simulator("prototype") as sim:
+        assert sim._core is not None
+    with Simulator("prototype", overrides={"effects.payload.mass_kg": 300.0}) as sim:
+        assert sim._core is not None  # a configuring effect: folded into the parameters
+    with Simulator("prototype", overrides={"effects.rolling_resistance.coefficient": 0.01}) as s:
+        assert s._core is None  # an effect that computes: the element loop
+
+
+def test_a_new_soil_under_the_wheels_reaches_the_fused_kernel():
+    """Soft-soil tables set after the first substep are a new argument type of the kernel: the
+    next substep must use them (the sinkage appears), not the call resolved for hard ground."""
+    with Simulator("prototype") as sim:
+        sim.reset()
+        sim.run(0.2, DriveCommand.speeds(2.0, 2.0))
+        assert float(np.max(sim.tire_out.sinkage)) == 0.0
+        sim.set_terrain("sand")
+        sim.reset()
+        sim.run(0.5, DriveCommand.speeds(2.0, 2.0))
+        assert float(np.min(sim.tire_out.sinkage)) > 1e-3
