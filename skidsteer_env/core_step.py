@@ -88,6 +88,7 @@ class CoreStep:
         self._left = self._right = 0.0
         self._speed_mode = False
         self._soil = self._call = None
+        self._fixed: tuple = ()
 
     def run(self, close: bool) -> None:
         """One substep's computation (the loads written, summed and kept for the ledger);
@@ -100,22 +101,10 @@ class CoreStep:
             alpha, decay = power.motors._factors(st.dt)
         else:
             alpha = decay = 0.0
-        t, s, d, loads = self.tires, self.suspension, request.drive, self.loads
-        if t.soil is not self._soil:
-            self._soil, self._call = t.soil, core_kernel
-        args = (
-            close, self.ledger.record, loads.record, st.joints, st.wheels, st.chassis, st.dt,
-            st.ground, t.params, t.soil, t.tread, t.out, t.scratch, t.force, t.point, t.couple,
-            st.arm_angle, st.arm_rate, s.params, s.out, s.arm_torque,
-            self._speed_mode, self._left, self._right, WHEELS.side, st.spin_rate, d.integral,
-            d.kp, d.ki, d.max_torque, self.torque_request,
-            power is not None, st.braking, st.brake_request, self.workspace, self.power_out,
-            alpha, decay, drivetrain._fade, self.friction, drivetrain.torque,
-            self.aero is not None, self.aero_k, self.aero_offset, self.aero_force,
-            self.aero_point,
-            loads.arm_joint, loads.spin_joint, loads.couple_parent, loads.parent_wheel,
-            loads.joint_total, loads.parent_total, loads.parent_couple,
-        )  # fmt: skip
+        if self.tires.soil is not self._soil:
+            self._soil, self._call, self._fixed = self.tires.soil, core_kernel, self._buffers()
+        args = (close, st.braking, st.brake_request, alpha, decay, self._speed_mode,
+                self._left, self._right, *self._fixed)  # fmt: skip
         self._call(*args)
         if self._call is core_kernel:
             self._call = _entry_point(core_kernel, args)
@@ -123,8 +112,26 @@ class CoreStep:
             power._out = self.power_out
             power.time_s += st.dt
         drivetrain.set_brakes(self.friction, st)
-        st.tire, st.strut = t.out, s.out
+        st.tire, st.strut = self.tires.out, self.suspension.out
         st.torque_request = self.torque_request
+
+    def _buffers(self) -> tuple:
+        """The kernel's arguments that stay the same from substep to substep (the arrays the
+        elements and the state own, and their constants), in :func:`core_kernel`'s order."""
+        st, t, s, d, loads = self.st, self.tires, self.suspension, self.request.drive, self.loads
+        drivetrain, power = self.drivetrain, self.drivetrain.power
+        return (
+            self.ledger.record, loads.record, st.joints, st.wheels, st.chassis, st.dt,
+            st.ground, t.params, t.soil, t.tread, t.out, t.scratch, t.force, t.point, t.couple,
+            st.arm_angle, st.arm_rate, s.params, s.out, s.arm_torque,
+            WHEELS.side, st.spin_rate, d.integral, d.kp, d.ki, d.max_torque, self.torque_request,
+            power is not None, self.workspace, self.power_out, drivetrain._fade, self.friction,
+            drivetrain.torque,
+            self.aero is not None, self.aero_k, self.aero_offset, self.aero_force,
+            self.aero_point,
+            loads.arm_joint, loads.spin_joint, loads.couple_parent, loads.parent_wheel,
+            loads.joint_total, loads.parent_total, loads.parent_couple,
+        )  # fmt: skip
 
     def _new_command(self, st: SubstepState) -> None:
         """The request's view of a new command: its brakes, and its torques or speed targets."""
@@ -132,7 +139,8 @@ class CoreStep:
         fixed = request.take_command(st)
         self._speed_mode = fixed is None
         if fixed is None:
-            self._left, self._right = request.sim.command.side_speed
+            left, right = request.sim.command.side_speed
+            self._left, self._right = float(left), float(right)  # the kernel's argument types
         else:
             self.torque_request[:] = fixed
 
@@ -151,11 +159,12 @@ def _entry_point(dispatcher: Any, args: tuple) -> Callable:
 
 @kernel
 def core_kernel(
-    close, ledger, loads, joints, wheels, chassis, dt,
+    close, braking, brake, alpha, decay, speed_mode, left, right,
+    ledger, loads, joints, wheels, chassis, dt,
     ground, t_params, soil, tread, t_out, t_scratch, t_force, t_point, t_couple,
     arm_angle, arm_rate, s_params, s_out, arm_torque,
-    speed_mode, left, right, side, spin_rate, integral, kp, ki, limit, torque_request,
-    has_power, braking, brake, ws, power_out, alpha, decay, fade, friction, torque,
+    side, spin_rate, integral, kp, ki, limit, torque_request,
+    has_power, ws, power_out, fade, friction, torque,
     has_aero, aero_k, aero_offset, aero_force, aero_point,
     arm_joint, spin_joint, couple_parent, parent_wheel, joint_total, parent_total, parent_couple,
 ):  # fmt: skip
