@@ -49,6 +49,7 @@ from skidsteer_env.vehicle.multibody import ChassisSplit, ShapeCache, VehicleBod
 from skidsteer_env.vehicle.suspension import Suspension
 from skidsteer_env.vehicle.tire import Tires
 from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.worlds import HoldsWorld, connect, disconnect
 
 _JOINT_FIELDS = itemgetter(0, 1, 3)  # getJointStates: position, velocity, applied torque
 
@@ -77,7 +78,7 @@ class VehicleState:
         return float(self.velocity_body[0])
 
 
-class Simulator:
+class Simulator(HoldsWorld):
     """A vehicle on a terrain, stepped at ``sim.time_step``.
 
     Parameters
@@ -91,6 +92,10 @@ class Simulator:
 
     ``vehicle_cfg`` is the vehicle as given (with its ``effects``); ``cfg`` the vehicle the
     multibody is built from (configuring effects folded into its parameters).
+
+    A simulator owns its PyBullet world (:mod:`skidsteer_env.worlds`): it cannot be copied or
+    pickled (TypeError; make another with the same arguments), and closing it, or its garbage
+    collection, disconnects its own world only.
     """
 
     def __init__(
@@ -114,7 +119,7 @@ class Simulator:
                 "the PyBullet GUI needs a display and DISPLAY is not set "
                 "(headless: use render_mode='rgb_array', or run under xvfb-run)"
             )
-        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        self.client = connect(self, pb.GUI if gui else pb.DIRECT)
         pb.setTimeStep(self.dt, physicsClientId=self.client)
         pb.setGravity(0.0, 0.0, -self.sim_cfg.gravity, physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
@@ -200,10 +205,16 @@ class Simulator:
         self._ground_h = self._ground_n = None  # read-only answers already in the record
 
     def close(self) -> None:
-        """Disconnect the PyBullet client."""
-        if self.client is not None and pb.isConnected(self.client):
-            pb.disconnect(self.client)
+        """Disconnect this simulator's own PyBullet world (:mod:`skidsteer_env.worlds`)."""
+        disconnect(self, self.client)
         self.client = None
+
+    def _copy_refusal(self) -> str:
+        return (
+            f"a Simulator cannot be copied or pickled: its PyBullet world (client {self.client}) "
+            "lives in this process, and a copy would share it. Make another with the same "
+            "arguments instead: Simulator(sim.vehicle_cfg, sim.sim_cfg, terrain=sim.terrain)"
+        )
 
     def __enter__(self) -> Simulator:
         return self

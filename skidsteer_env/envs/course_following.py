@@ -117,6 +117,7 @@ from skidsteer_env.sim import Simulator
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.worlds import HoldsWorld
 
 __all__ = [
     "ACTION_TYPES",
@@ -137,8 +138,13 @@ REWARD_TERMS = (
 )  # fmt: skip
 
 
-class CourseFollowingEnv(gym.Env):
-    """Course following with the six-wheeled skid-steered hybrid vehicle (see module docs)."""
+class CourseFollowingEnv(HoldsWorld, gym.Env):
+    """Course following with the six-wheeled skid-steered hybrid vehicle (see module docs).
+
+    Copies and pickles are refused (TypeError) once ``reset`` has built a PyBullet world, until
+    ``close``: the world lives in this process and a copy would share it. Make another
+    environment with the same options instead (vector environments take constructors).
+    """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
 
@@ -542,6 +548,17 @@ class CourseFollowingEnv(gym.Env):
             self._camera.reset()
         self._scene_course, self._scene_shape = self.course, shape
         return self._scene
+
+    def _copy_refusal(self) -> str | None:
+        if getattr(self, "sim", None) is None and getattr(self, "_scene", None) is None:
+            return None  # options and counters only: a copy is a real one
+        return (
+            "a reset CourseFollowingEnv cannot be copied or pickled: its PyBullet world lives "
+            "in this process, and a copy would share it. Make another environment with the "
+            "same options instead, gym.make(env.spec) or gym.make("
+            "'SkidSteer/CourseFollowing-v0', **kwargs), and reset it with the same seed; "
+            "vector environments take constructors, SubprocVecEnv([lambda: gym.make(...)])"
+        )
 
     def close(self) -> None:
         if self._scene is not None:

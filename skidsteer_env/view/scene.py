@@ -29,6 +29,7 @@ from skidsteer_env.view.bullet import MeshFiles
 from skidsteer_env.view.cameras import FAR_M, NEAR_M, Camera, View
 from skidsteer_env.view.terrain import TerrainView, sun_direction
 from skidsteer_env.view.vehicle import VehicleLook, VehicleVisual
+from skidsteer_env.worlds import HoldsWorld, connect, disconnect
 
 HORIZON_RGB = np.array([0.80, 0.86, 0.92])
 ZENITH_RGB = np.array([0.33, 0.52, 0.80])
@@ -77,7 +78,7 @@ def pose_of(sim) -> Pose:
     )
 
 
-class Scene:
+class Scene(HoldsWorld):
     """The drawn world of a vehicle on a terrain (module docstring).
 
     ``path`` (N, 2) m is drawn on the ground; ``extent`` (x0, x1, y0, y1) m bounds what is
@@ -96,7 +97,7 @@ class Scene:
         shadows: bool = False,
     ) -> None:
         self.vehicle_cfg, self.look, self.gui, self.shadows = vehicle, look, gui, shadows
-        self.client = _connect(gui)
+        self.client = _connect(self, gui)
         self.files = MeshFiles()
         self.terrain = TerrainView(terrain, path, extent)
         self.vehicle: VehicleVisual | None = None
@@ -104,8 +105,7 @@ class Scene:
 
     def close(self) -> None:
         """Disconnect the scene's world and remove its files."""
-        if self.client is not None and pb.isConnected(self.client):
-            pb.disconnect(self.client)
+        disconnect(self, self.client)
         self.client = None
         self.files.close()
 
@@ -133,8 +133,8 @@ class Scene:
         if self.gui or self.rebuilds == 0:
             pb.resetSimulation(physicsClientId=self.client)
         else:  # a new connection: only closing one frees the textures PyBullet has loaded
-            pb.disconnect(self.client)
-            self.client = _connect(False)
+            disconnect(self, self.client)
+            self.client = _connect(self, False)
         cid = self.client
         if self.gui:
             pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0, physicsClientId=cid)
@@ -181,15 +181,15 @@ class Scene:
         return self.vehicle.body
 
 
-def _connect(gui: bool) -> int:
-    """A new PyBullet world: DIRECT, or the GUI with a sky-coloured background."""
+def _connect(owner: Scene, gui: bool) -> int:
+    """A new PyBullet world of ``owner``: DIRECT, or the GUI with a sky-coloured background."""
     if not gui:
-        return pb.connect(pb.DIRECT)
+        return connect(owner, pb.DIRECT)
     if not os.environ.get("DISPLAY"):
         raise SkidSteerError(NO_DISPLAY)
     r, g, b = HORIZON_RGB
     options = f"--background_color_red={r} --background_color_green={g} --background_color_blue={b}"
-    client = pb.connect(pb.GUI, options=options)
+    client = connect(owner, pb.GUI, options=options)
     if client < 0:
         raise SkidSteerError(f"could not open the PyBullet GUI on DISPLAY={os.environ['DISPLAY']}")
     for flag in (
