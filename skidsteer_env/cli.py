@@ -500,7 +500,9 @@ def _demo(args: argparse.Namespace) -> int:
     root = Path(args.out)
     print(f"== run: the navigator on perryman-a (first {DEMO_DISTANCE_M:.0f} m)")
     options = ScenarioOptions(command_line=_command_line())
-    result = run_course("perryman-a", options, max_distance=DEMO_DISTANCE_M, progress=True)
+    result = run_course(
+        "perryman-a", options, max_distance=DEMO_DISTANCE_M, progress=True, spool=True
+    )
     _print_summary(result.summary, write_result(result, root / "perryman-a"))
     for name in SCENARIOS:
         print(f"== {name}")
@@ -580,7 +582,9 @@ def _run(args: argparse.Namespace) -> int:
         as_terrain(args.terrain)
     if args.video:
         _check_video()
-    result = run_course(args.course, options, args.speed, args.max_distance, progress=True)
+    result = run_course(
+        args.course, options, args.speed, args.max_distance, progress=True, spool=True
+    )
     out = write_result(result, args.out or f"runs/{Path(args.course).stem}")
     _print_summary(result.summary, out)
     if args.video:

@@ -11,7 +11,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -36,9 +36,13 @@ def _read_umask() -> int:
 _UMASK = _read_umask()
 
 
+_STAGED: list[list[tuple[str, Path]]] = []  # the open staged() blocks' finished files
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; move it into place only if the block succeeds."""
+    """Yield a temporary path next to ``path``; move it into place only if the block succeeds
+    (inside :func:`staged`: when the staged block ends)."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(
@@ -48,10 +52,30 @@ def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     try:
         yield Path(tmp)
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; written files get the usual mode
-        os.replace(tmp, target)
+        if _STAGED:
+            _STAGED[-1].append((tmp, target))
+            tmp = None
+        else:
+            os.replace(tmp, target)
     finally:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def staged() -> Iterator[None]:
+    """The files written atomically in this block are moved into place together, in the order
+    they were written, when it ends; if it fails none is (the earlier files stay as they
+    were): a result folder is never a mixture of two runs or half of one."""
+    _STAGED.append([])
+    try:
+        yield
+        for tmp, target in _STAGED[-1]:
+            os.replace(tmp, target)
+    finally:
+        for tmp, _ in _STAGED.pop():
+            if os.path.exists(tmp):
+                os.unlink(tmp)
 
 
 def _jsonable(value: Any) -> Any:
@@ -95,19 +119,31 @@ def write_csv(
     if len(lengths) > 1:
         raise ValueError(f"columns have different lengths: {sorted(lengths)}")
     table = np.column_stack(data) if data else np.zeros((0, 0))
-    fmt = ["%.17g" if n in exact else "%.9g" for n in names] or "%.9g"
-    with atomic_path(path) as tmp:
-        np.savetxt(tmp, table, delimiter=",", header=",".join(names), comments="", fmt=fmt)
-        if np.isnan(table).any():
-            tmp.write_text(_empty_nan(tmp.read_text()))
+    return write_csv_blocks(path, names, [table], exact)
+
+
+def write_csv_blocks(
+    path: str | os.PathLike,
+    names: list[str],
+    blocks: Iterable[np.ndarray],
+    exact: tuple[str, ...] = (),
+) -> Path:
+    """:func:`write_csv` of rows given block by block (each (rows, len(names))), so a table
+    larger than memory streams through: the same text as the whole table at once."""
+    fmt = ",".join("%.17g" if n in exact else "%.9g" for n in names) or "%.9g"
+    with atomic_path(path) as tmp, tmp.open("w") as f:
+        if names:
+            f.write(",".join(names) + "\n")
+        for block in blocks:
+            f.writelines(_csv_line(fmt % tuple(row)) for row in block.tolist())
     return Path(path)
 
 
-def _empty_nan(text: str) -> str:
-    """CSV text with its ``nan`` cells emptied (missing samples)."""
-    lines = text.split("\n")
-    return "\n".join(lines[:1] + [",".join("" if c == "nan" else c for c in ln.split(","))
-                                     for ln in lines[1:]])  # fmt: skip
+def _csv_line(line: str) -> str:
+    """A formatted CSV row with its ``nan`` cells emptied (missing samples), and its newline."""
+    if "nan" in line:
+        line = ",".join("" if c == "nan" else c for c in line.split(","))
+    return line + "\n"
 
 
 def read_csv(path: str | os.PathLike) -> dict[str, np.ndarray]:

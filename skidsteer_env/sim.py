@@ -38,6 +38,7 @@ from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, op
 from skidsteer_env.errors import SkidSteerError
 from skidsteer_env.measured.commands import CommandLog
 from skidsteer_env.power.system import PowerSystem
+from skidsteer_env.recording import Recorder, SpoolRecorder
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import GroundModel, as_terrain
 from skidsteer_env.terrain.surface import Surface
@@ -368,13 +369,15 @@ class Simulator(HoldsWorld):
         self.substeps = 0
         return self.state
 
-    def start_recording(self, at_log_rate: bool = True) -> None:
+    def start_recording(self, at_log_rate: bool = True, spool: bool = False) -> None:
         """Record signals (at the log rate; or only at :meth:`record_now` calls), every
-        command change (:attr:`command_log`) and energy flows from now on."""
+        command change (:attr:`command_log`) and energy flows from now on; ``spool``: the
+        rows go to disk as they come (:mod:`skidsteer_env.recording`), so a long run's memory
+        stays flat, and :meth:`signals` reads them back."""
         self.recording = True
         self._log_rate_rows = at_log_rate
-        self.recorder = Recorder()
-        self.command_log = CommandLog()
+        self.recorder = SpoolRecorder() if spool else Recorder()
+        self.command_log = CommandLog(spool)
         self.reset_energy()
         yaw = math.degrees(self.state.rpy[2])
         self._yaw_last = (yaw, yaw)  # the unwrapped yaw starts at the wrapped one
@@ -560,8 +563,9 @@ class Simulator(HoldsWorld):
             row.update(hook())
         return row
 
-    def signals(self) -> dict[str, np.ndarray]:
-        """Recorded signals as columns (``time_s`` first)."""
+    def signals(self) -> Mapping[str, np.ndarray]:
+        """Recorded signals as columns (``time_s`` first): arrays by name, or a
+        :class:`~skidsteer_env.recording.Signals` mapping that reads them from the spool."""
         return self.recorder.columns()
 
 
@@ -578,19 +582,3 @@ def _ledger_difference(now: dict, then: dict | None) -> dict:
         else:
             out[key] = value
     return out
-
-
-class Recorder:
-    """Rows of named floats, turned into columns on demand."""
-
-    def __init__(self) -> None:
-        self.rows: list[dict[str, float]] = []
-
-    def append(self, row: dict[str, float]) -> None:
-        self.rows.append(row)
-
-    def columns(self) -> dict[str, np.ndarray]:
-        if not self.rows:
-            return {}
-        names = list(self.rows[0])
-        return {k: np.array([r[k] for r in self.rows], dtype=float) for k in names}

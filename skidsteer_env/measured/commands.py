@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from skidsteer_env.recording import Recorder, SpoolRecorder
 from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.vehicle.wheels import WHEELS
 
@@ -30,6 +31,7 @@ KINDS: dict[str, tuple[str, ...]] = {
 COMMAND_CHANNELS = (*(name for names in KINDS.values() for name in names), BRAKE)
 # written with every bit: a replay must see the commands, and the times they change at, exactly
 EXACT_COLUMNS = ("time_s", *COMMAND_CHANNELS)
+LOG_NAMES = EXACT_COLUMNS  # a CommandLog's row: the time, then every channel
 
 
 def encode(command: DriveCommand) -> tuple[str, dict[str, float]]:
@@ -70,11 +72,18 @@ def decode(kind: str, values: dict[str, float], gear_ratio: float | None = None)
 
 
 class CommandLog:
-    """The commands of a recorded run: (time, kind, values) at every change, from its start."""
+    """The commands of a recorded run: (time, kind, values) at every change, from its start.
 
-    def __init__(self) -> None:
-        self.entries: list[tuple[float, str, dict[str, float]]] = []
+    Settled changes are rows of ``time_s`` and every channel (NaN for another kind's) in a
+    :class:`~skidsteer_env.recording.Recorder` (``spool``: on disk, for a long run); the last
+    change stays pending, as a change at the same time replaces it."""
+
+    def __init__(self, spool: bool = False) -> None:
+        self._store = (SpoolRecorder if spool else Recorder)(LOG_NAMES)
+        self._pending: tuple[float, str, dict[str, float]] | None = None
         self._last: DriveCommand | None = None
+        self._segments: list[dict[str, float | str]] = []  # of the settled changes
+        self._used: set[str] = set()  # kinds of the settled changes
 
     def note(self, time: float, command: DriveCommand) -> None:
         """``command`` applies from ``time`` on (logged only when it is a new command)."""
@@ -82,15 +91,25 @@ class CommandLog:
             return
         self._last = command
         kind, values = encode(command)
-        if self.entries and self.entries[-1][0] == time:
-            self.entries[-1] = (time, kind, values)
-        elif not self.entries or (kind, values) != self.entries[-1][1:]:
-            self.entries.append((time, kind, values))
+        pending = self._pending
+        if pending is not None and pending[0] == time:
+            self._pending = (time, kind, values)
+        elif pending is None or (kind, values) != pending[1:]:
+            if pending is not None:
+                self._settle(*pending)
+            self._pending = (time, kind, values)
+
+    def _settle(self, time: float, kind: str, values: dict[str, float]) -> None:
+        self._store.append_values(_row(time, values))
+        self._used.add(kind)
+        if not self._segments or self._segments[-1]["kind"] != kind:
+            self._segments.append({"kind": kind, "from_s": float(time)})
 
     def segments(self) -> list[dict[str, float | str]]:
         """The ``inputs`` of the run: ``[{kind, from_s}, ...]`` where the kind changes."""
-        out: list[dict[str, float | str]] = []
-        for time, kind, _ in self.entries:
+        out = [dict(s) for s in self._segments]
+        if self._pending is not None:
+            time, kind, _ = self._pending
             if not out or out[-1]["kind"] != kind:
                 out.append({"kind": kind, "from_s": float(time)})
         return out
@@ -98,9 +117,16 @@ class CommandLog:
     def columns(self) -> dict[str, np.ndarray]:
         """``time_s`` of the changes and every command channel used (NaN where another kind
         applies)."""
-        used = {k for _, kind, _ in self.entries for k in (*KINDS[kind], BRAKE)}
-        names = [n for n in COMMAND_CHANNELS if n in used]
-        cols = {"time_s": np.array([e[0] for e in self.entries], dtype=float)}
-        for n in names:
-            cols[n] = np.array([e[2].get(n, np.nan) for e in self.entries], dtype=float)
-        return cols
+        used = set(self._used)
+        if self._pending is not None:
+            used.add(self._pending[1])
+        channels = {k for kind in used for k in (*KINDS[kind], BRAKE)}
+        names = ["time_s", *(n for n in COMMAND_CHANNELS if n in channels)]
+        tail = [] if self._pending is None else _row(self._pending[0], self._pending[2])
+        return {n: np.append(self._store.column(n), tail[LOG_NAMES.index(n)] if tail else [])
+                for n in names}  # fmt: skip
+
+
+def _row(time: float, values: dict[str, float]) -> list[float]:
+    """A change as a row of :data:`LOG_NAMES` (NaN for the channels of other kinds)."""
+    return [time, *(values.get(n, np.nan) for n in COMMAND_CHANNELS)]

@@ -9,7 +9,7 @@ run did.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +18,7 @@ import yaml
 
 from skidsteer_env.config import VehicleConfig
 from skidsteer_env.config.base import parse_override
+from skidsteer_env.recording import Signals
 
 
 def overrides_dict(overrides: Mapping[str, Any] | Iterable[str] | None) -> dict[str, Any]:
@@ -74,16 +75,7 @@ def merge_commands(
     cells missing)."""
     if not commands or len(commands.get("time_s", ())) == 0:
         return dict(signals)
-    t_sig = np.asarray(signals["time_s"], dtype=float)
-    t_cmd = np.asarray(commands["time_s"], dtype=float).copy()
-    if len(t_sig):
-        nearest = np.clip(np.searchsorted(t_sig, t_cmd), 1, len(t_sig)) - 1
-        for k in (nearest, np.minimum(nearest + 1, len(t_sig) - 1)):
-            close = np.abs(t_sig[k] - t_cmd) <= SAME_TIME_S
-            t_cmd[close] = t_sig[k][close]
-    times = np.union1d(t_sig, t_cmd)
-    rows_sig = np.searchsorted(times, t_sig)
-    rows_cmd = np.searchsorted(times, t_cmd)
+    times, rows_sig, rows_cmd = merge_rows(signals["time_s"], commands["time_s"])
     out = {"time_s": times}
     for name, values in signals.items():
         if name != "time_s":
@@ -94,6 +86,53 @@ def merge_commands(
             out[name] = np.full(len(times), np.nan)
             out[name][rows_cmd] = values
     return out
+
+
+def merge_rows(t_sig: np.ndarray, t_cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The merged times (s) of signal rows and command changes, and the merged row of each
+    signal row and of each change (:func:`merge_commands`)."""
+    t_sig = np.asarray(t_sig, dtype=float)
+    t_cmd = np.asarray(t_cmd, dtype=float).copy()
+    if len(t_sig):
+        nearest = np.clip(np.searchsorted(t_sig, t_cmd), 1, len(t_sig)) - 1
+        for k in (nearest, np.minimum(nearest + 1, len(t_sig) - 1)):
+            close = np.abs(t_sig[k] - t_cmd) <= SAME_TIME_S
+            t_cmd[close] = t_sig[k][close]
+    times = np.union1d(t_sig, t_cmd)
+    return times, np.searchsorted(times, t_sig), np.searchsorted(times, t_cmd)
+
+
+def merged_blocks(
+    signals: Signals, commands: Mapping[str, np.ndarray]
+) -> tuple[list[str], Iterator[np.ndarray]]:
+    """:func:`merge_commands` of spooled signals, as the merged table's names and its rows
+    block by block (each (rows, names)), read one signal block at a time."""
+    names = list(signals)
+    if not commands or len(commands.get("time_s", ())) == 0:
+        return names, (block.T for block in signals.blocks())
+    merged = list(dict.fromkeys(["time_s", *names, *commands]))
+    times, rows_sig, rows_cmd = merge_rows(signals["time_s"], commands["time_s"])
+    # a command column replaces a signal of its name, as in merge_commands
+    from_sig = [(j, merged.index(n)) for j, n in enumerate(names)
+                if n != "time_s" and n not in commands]  # fmt: skip
+    from_cmd = [merged.index(n) for n in commands if n != "time_s"]
+    cmd_table = np.column_stack([commands[n] for n in commands if n != "time_s"])
+
+    def blocks() -> Iterator[np.ndarray]:
+        start, lo = 0, 0
+        for block in signals.blocks():
+            stop = start + block.shape[1]
+            hi = rows_sig[stop] if stop < len(rows_sig) else len(times)
+            table = np.full((hi - lo, len(merged)), np.nan)
+            table[:, 0] = times[lo:hi]
+            src, dst = zip(*from_sig, strict=True) if from_sig else ((), ())
+            table[np.ix_(rows_sig[start:stop] - lo, dst)] = block[list(src)].T
+            mine = (rows_cmd >= lo) & (rows_cmd < hi)
+            table[np.ix_(rows_cmd[mine] - lo, from_cmd)] = cmd_table[mine]
+            yield table
+            start, lo = stop, hi
+
+    return merged, blocks()
 
 
 def write_test_files(out: Path, spec: dict[str, Any], vehicle: Any) -> None:

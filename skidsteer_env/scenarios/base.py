@@ -5,8 +5,9 @@ A scenario declares its settings (``--param KEY=VALUE`` and the flags ``--speed`
 ``--duration``) as a :class:`ScenarioParams` subclass beside its function; they are validated
 before anything is built (an unknown key is refused with the list of known ones). It returns a
 :class:`ScenarioResult` (summary, signals, plots); :func:`write_result` writes ``signals.csv``,
-``summary.json`` and the PNG plots into the output folder, each file atomically, and only after
-the run has finished, so a failed run leaves nothing half-written (and no folder).
+``summary.json`` and the PNG plots into the output folder, all moved into place together once
+written, and only after the run has finished, so a failed or interrupted run leaves nothing
+half-written (and no folder) and never mixes its files with an earlier run's.
 """
 
 from __future__ import annotations
@@ -21,13 +22,15 @@ import numpy as np
 
 from skidsteer_env.config import SimConfig, VehicleConfig, load_vehicle
 from skidsteer_env.config.base import Section, parse_override, validate
-from skidsteer_env.io import save_figure, write_csv, write_json
+from skidsteer_env.io import save_figure, staged, write_csv, write_csv_blocks, write_json
+from skidsteer_env.recording import Signals
 from skidsteer_env.sim import Simulator
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import soil_name
 from skidsteer_env.terrain.surface import Surface
 
 PlotFn = Callable[[dict[str, np.ndarray], dict[str, Any]], Any]
+PLOT_ROWS = 10_000  # rows of spooled signals a plot draws (every k-th): 200 s at 50 Hz
 P = TypeVar("P", bound="ScenarioParams")
 
 
@@ -67,7 +70,7 @@ class ScenarioResult:
     command changes ``commands`` and the ``vehicle`` it names."""
 
     summary: dict[str, Any]
-    signals: dict[str, np.ndarray]
+    signals: Mapping[str, np.ndarray]  # arrays, or spooled Signals (``skidsteer run``)
     plots: dict[str, PlotFn] = field(default_factory=dict)
     test: dict[str, Any] | None = None
     commands: dict[str, np.ndarray] = field(default_factory=dict)
@@ -149,20 +152,30 @@ def base_summary(name: str, sim: Simulator, options: ScenarioOptions, duration: 
 
 def write_result(result: ScenarioResult, out_dir: str | os.PathLike) -> Path:
     """Write signals.csv (with the command changes, at full precision), test.yaml,
-    summary.json and the plots into ``out_dir``; return the folder."""
+    summary.json and the plots into ``out_dir``, moved into place together at the end
+    (:func:`~skidsteer_env.io.staged`); return the folder. Spooled signals
+    (:class:`~skidsteer_env.recording.Signals`) stream to the CSV a block at a time, and the
+    plots draw at most :data:`PLOT_ROWS` rows of them."""
     from skidsteer_env.measured.commands import EXACT_COLUMNS
-    from skidsteer_env.measured.record import merge_commands, write_test_files
+    from skidsteer_env.measured.record import merge_commands, merged_blocks, write_test_files
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if result.signals:
-        columns = merge_commands(result.signals, result.commands)
-        write_csv(out / "signals.csv", columns, exact=EXACT_COLUMNS)
-    if result.test is not None:
-        write_test_files(out, result.test, result.vehicle)
-    for name, plot in result.plots.items():
-        save_figure(plot(result.signals, result.summary), out / f"{name}.png")
-    write_json(out / "summary.json", result.summary)
+    signals = result.signals
+    with staged():
+        if isinstance(signals, Signals):
+            if signals:
+                names, blocks = merged_blocks(signals, result.commands)
+                write_csv_blocks(out / "signals.csv", names, blocks, exact=EXACT_COLUMNS)
+            signals = signals.downsampled(PLOT_ROWS)
+        elif signals:
+            columns = merge_commands(signals, result.commands)
+            write_csv(out / "signals.csv", columns, exact=EXACT_COLUMNS)
+        if result.test is not None:
+            write_test_files(out, result.test, result.vehicle)
+        for name, plot in result.plots.items():
+            save_figure(plot(signals, result.summary), out / f"{name}.png")
+        write_json(out / "summary.json", result.summary)
     return out
 
 

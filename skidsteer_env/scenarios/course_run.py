@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Mapping
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -22,6 +23,7 @@ from skidsteer_env.courses import load_course
 from skidsteer_env.courses.course import Course
 from skidsteer_env.errors import NumericalFailure
 from skidsteer_env.health import state_problem
+from skidsteer_env.recording import Recorder
 from skidsteer_env.scenarios.base import (
     ScenarioOptions,
     ScenarioResult,
@@ -48,6 +50,7 @@ STUCK_SPEED_M_S = 0.2
 STUCK_TIME_S = 10.0
 MIN_DISTANCE_M = 10.0  # a stretch shorter than this (two vehicle lengths) is not a run
 CHECK_EVERY = 10  # substeps between two health checks of a run (the check costs ~5 us)
+TRACKING = ("cross_track_m", "heading_error_rad", "speed_m_s")  # RunMonitor.errors' columns
 
 
 def course_terrain(course: Course, soil_override: str | None) -> Terrain:
@@ -71,7 +74,7 @@ class RunMonitor:
         check_every: int | None = 1,
     ) -> None:
         self.nav, self.target, self.time_limit = nav, target_length, time_limit
-        self.errors: list[tuple[float, float, float]] = []  # cross-track, heading, speed
+        self.errors = Recorder(TRACKING)  # at each control step (8 bytes a value)
         self.reason = "time limit"
         self.completed = False
         self.problem: str | None = None
@@ -127,8 +130,10 @@ def drive(
     progress: bool = False,
     start: tuple[float, float, float] = (0.0, 0.0, 0.0),
     start_speed: float = 0.0,
+    spool: bool = False,
 ) -> tuple[Navigator, RunMonitor]:
-    """Drive ``path`` with the navigator until ``target_length`` m or a failure; records."""
+    """Drive ``path`` with the navigator until ``target_length`` m or a failure; records (to
+    disk as it goes with ``spool``: :meth:`Simulator.start_recording`)."""
     nav = Navigator(path, sim.cfg, navigator, speed=speed, gravity=sim.sim_cfg.gravity)
     sim.reset(x=start[0], y=start[1], yaw=start[2], speed=start_speed)
     if start_speed == 0.0:
@@ -143,14 +148,14 @@ def drive(
             "speed_target_m_s": nav.errors.speed_target,
         }
     ]
-    sim.start_recording()
+    sim.start_recording(spool=spool)
     every = max(1, round(1.0 / (nav.cfg.control_rate * sim.dt)))
     bar = _progress(target_length) if progress else None
 
     def controller(s: Simulator):
         cmd = nav(s)
         e = nav.errors
-        monitor.errors.append((e.cross_track, e.heading, s.state.speed))
+        monitor.errors.append_values((e.cross_track, e.heading, s.state.speed))
         if bar is not None:
             bar.update(max(0.0, min(e.s, target_length)) - bar.n)
         return cmd
@@ -175,9 +180,10 @@ def _progress(total: float):
     )  # fmt: skip
 
 
-def tracking_summary(monitor: RunMonitor, sig: dict[str, np.ndarray]) -> dict[str, Any]:
+def tracking_summary(monitor: RunMonitor, sig: Mapping[str, np.ndarray]) -> dict[str, Any]:
     """Cross-track, heading and speed figures of a run (the ``run`` summary contract)."""
-    e = np.array(monitor.errors) if monitor.errors else np.zeros((1, 3))
+    rec = monitor.errors
+    e = np.column_stack([rec.column(n) for n in TRACKING]) if rec.rows else np.zeros((1, 3))
     return {
         "cross_track_rms_m": float(np.sqrt(np.mean(e[:, 0] ** 2))),
         "cross_track_max_m": float(np.max(np.abs(e[:, 0]))),
@@ -193,9 +199,12 @@ def run_course(
     speed: float | None = None,
     max_distance: float | None = None,
     progress: bool = False,
+    spool: bool = False,
 ) -> ScenarioResult:
     """The navigator on a course (id, file or Course) at ``speed`` m/s (default: the course's
-    speed profile and default speed), optionally only its first ``max_distance`` m."""
+    speed profile and default speed), optionally only its first ``max_distance`` m; with
+    ``spool`` the recording goes to disk as the run goes (memory flat in the run's length) and
+    the result's signals are :class:`~skidsteer_env.recording.Signals` read back from it."""
     course = course_ref if isinstance(course_ref, Course) else load_course(course_ref)
     course_id = course.id
     if speed is not None and not (math.isfinite(speed) and 0.0 < speed <= 25.0):
@@ -209,7 +218,8 @@ def run_course(
     terrain = course_terrain(course, options.terrain)
     sim = Simulator(options.vehicle_config(), options.sim, terrain=terrain)
     v = course.default_speed if speed is None else speed
-    nav, monitor = drive(sim, path, v, target, progress=progress, start=course.start_pose())
+    start = course.start_pose()
+    nav, monitor = drive(sim, path, v, target, progress=progress, start=start, spool=spool)
     sig = sim.signals()
     energy = energy_summary(sim, sig)
     e = energy["energy"]
