@@ -11,6 +11,7 @@ import json
 import math
 import os
 import tempfile
+import threading
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -36,7 +37,13 @@ def _read_umask() -> int:
 _UMASK = _read_umask()
 
 
-_STAGED: list[list[tuple[str, Path]]] = []  # the open staged() blocks' finished files
+_LOCAL = threading.local()  # .staged: this thread's open staged() blocks' finished files
+
+
+def _staged() -> list[list[tuple[str, Path]]]:
+    if not hasattr(_LOCAL, "staged"):
+        _LOCAL.staged = []
+    return _LOCAL.staged
 
 
 @contextlib.contextmanager
@@ -52,8 +59,8 @@ def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     try:
         yield Path(tmp)
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; written files get the usual mode
-        if _STAGED:
-            _STAGED[-1].append((tmp, target))
+        if _staged():
+            _staged()[-1].append((tmp, target))
             tmp = None
         else:
             os.replace(tmp, target)
@@ -67,13 +74,13 @@ def staged() -> Iterator[None]:
     """The files written atomically in this block are moved into place together, in the order
     they were written, when it ends; if it fails none is (the earlier files stay as they
     were): a result folder is never a mixture of two runs or half of one."""
-    _STAGED.append([])
+    _staged().append([])
     try:
         yield
-        for tmp, target in _STAGED[-1]:
+        for tmp, target in _staged()[-1]:
             os.replace(tmp, target)
     finally:
-        for tmp, _ in _STAGED.pop():
+        for tmp, _ in _staged().pop():
             if os.path.exists(tmp):
                 os.unlink(tmp)
 
