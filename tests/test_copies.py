@@ -98,3 +98,19 @@ def test_a_reused_client_id_is_not_disconnected_by_its_former_holder():
     fresh.step(PUSH, 10)
     fresh.close()
     assert not pb.isConnected(number)
+
+
+def test_a_stale_environment_never_disconnects_the_one_that_reused_its_client_id():
+    stale = gym.make(ENV_ID, **SHORT)
+    stale.reset(seed=1)
+    number = stale.unwrapped.sim.client
+    pb.disconnect(number)  # its world closed under it
+    fresh = gym.make(ENV_ID, **SHORT)
+    fresh.reset(seed=1)
+    assert fresh.unwrapped.sim.client == number
+    stale.close()
+    del stale
+    gc.collect()
+    fresh.step(np.zeros(2, dtype=np.float32))
+    assert pb.isConnected(number)
+    fresh.close()
