@@ -39,6 +39,7 @@ from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, op
 from skidsteer_env.errors import SkidSteerError
 from skidsteer_env.measured.commands import CommandLog
 from skidsteer_env.power.system import PowerSystem
+from skidsteer_env.recording import Recorder, SpoolRecorder
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import GroundModel, as_terrain
 from skidsteer_env.terrain.surface import Surface
@@ -50,6 +51,7 @@ from skidsteer_env.vehicle.multibody import ChassisSplit, ShapeCache, VehicleBod
 from skidsteer_env.vehicle.suspension import Suspension
 from skidsteer_env.vehicle.tire import Tires
 from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.worlds import HoldsWorld, connect, disconnect
 
 _JOINT_FIELDS = itemgetter(0, 1, 3)  # getJointStates: position, velocity, applied torque
 
@@ -78,7 +80,7 @@ class VehicleState:
         return float(self.velocity_body[0])
 
 
-class Simulator:
+class Simulator(HoldsWorld):
     """A vehicle on a terrain, stepped at ``sim.time_step``.
 
     Parameters
@@ -92,6 +94,10 @@ class Simulator:
 
     ``vehicle_cfg`` is the vehicle as given (with its ``effects``); ``cfg`` the vehicle the
     multibody is built from (configuring effects folded into its parameters).
+
+    A simulator owns its PyBullet world (:mod:`skidsteer_env.worlds`): it cannot be copied or
+    pickled (TypeError; make another with the same arguments), and closing it, or its garbage
+    collection, disconnects its own world only.
     """
 
     def __init__(
@@ -115,7 +121,7 @@ class Simulator:
                 "the PyBullet GUI needs a display and DISPLAY is not set "
                 "(headless: use render_mode='rgb_array', or run under xvfb-run)"
             )
-        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        self.client = connect(self, pb.GUI if gui else pb.DIRECT)
         pb.setTimeStep(self.dt, physicsClientId=self.client)
         pb.setGravity(0.0, 0.0, -self.sim_cfg.gravity, physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
@@ -203,10 +209,16 @@ class Simulator:
         self._ground_h = self._ground_n = None  # read-only answers already in the record
 
     def close(self) -> None:
-        """Disconnect the PyBullet client."""
-        if self.client is not None and pb.isConnected(self.client):
-            pb.disconnect(self.client)
+        """Disconnect this simulator's own PyBullet world (:mod:`skidsteer_env.worlds`)."""
+        disconnect(self, self.client)
         self.client = None
+
+    def _copy_refusal(self) -> str:
+        return (
+            f"a Simulator cannot be copied or pickled: its PyBullet world (client {self.client}) "
+            "lives in this process, and a copy would share it. Make another with the same "
+            "arguments instead: Simulator(sim.vehicle_cfg, sim.sim_cfg, terrain=sim.terrain)"
+        )
 
     def __enter__(self) -> Simulator:
         return self
@@ -360,13 +372,15 @@ class Simulator:
         self.substeps = 0
         return self.state
 
-    def start_recording(self, at_log_rate: bool = True) -> None:
+    def start_recording(self, at_log_rate: bool = True, spool: bool = False) -> None:
         """Record signals (at the log rate; or only at :meth:`record_now` calls), every
-        command change (:attr:`command_log`) and energy flows from now on."""
+        command change (:attr:`command_log`) and energy flows from now on; ``spool``: the
+        rows go to disk as they come (:mod:`skidsteer_env.recording`), so a long run's memory
+        stays flat, and :meth:`signals` reads them back."""
         self.recording = True
         self._log_rate_rows = at_log_rate
-        self.recorder = Recorder()
-        self.command_log = CommandLog()
+        self.recorder = SpoolRecorder() if spool else Recorder()
+        self.command_log = CommandLog(spool)
         self.reset_energy()
         yaw = math.degrees(self.state.rpy[2])
         self._yaw_last = (yaw, yaw)  # the unwrapped yaw starts at the wrapped one
@@ -559,8 +573,9 @@ class Simulator:
             row.update(hook())
         return row
 
-    def signals(self) -> dict[str, np.ndarray]:
-        """Recorded signals as columns (``time_s`` first)."""
+    def signals(self) -> Mapping[str, np.ndarray]:
+        """Recorded signals as columns (``time_s`` first): arrays by name, or a
+        :class:`~skidsteer_env.recording.Signals` mapping that reads them from the spool."""
         return self.recorder.columns()
 
 
@@ -577,19 +592,3 @@ def _ledger_difference(now: dict, then: dict | None) -> dict:
         else:
             out[key] = value
     return out
-
-
-class Recorder:
-    """Rows of named floats, turned into columns on demand."""
-
-    def __init__(self) -> None:
-        self.rows: list[dict[str, float]] = []
-
-    def append(self, row: dict[str, float]) -> None:
-        self.rows.append(row)
-
-    def columns(self) -> dict[str, np.ndarray]:
-        if not self.rows:
-            return {}
-        names = list(self.rows[0])
-        return {k: np.array([r[k] for r in self.rows], dtype=float) for k in names}
