@@ -51,6 +51,7 @@ class _Failure:
 
     cause: str
     worker_traceback: str
+    index: int | None = None  # the failed environment's place in its worker, when known
 
 
 def _guarded_worker(remote: Any, parent_remote: Any, env_fn: CloudpickleWrapper) -> None:
@@ -64,10 +65,14 @@ def _guarded_worker(remote: Any, parent_remote: Any, env_fn: CloudpickleWrapper)
 
 
 class _CheckedRemote:
-    """The parent's end of a worker pipe: ``recv`` raises VecEnvWorkerError for a failure."""
+    """The parent's end of a worker pipe: ``recv`` raises VecEnvWorkerError for a failure.
+    ``indices`` and ``labels``: the worker's environments (their indices in the vector
+    environment and their labels), one for an SB3 worker, several for a vector worker."""
 
-    def __init__(self, remote: Any, process: Any, index: int, label: str) -> None:
-        self.remote, self.process, self.index, self.label = remote, process, index, label
+    def __init__(self, remote: Any, process: Any, indices: Sequence[int],
+                 labels: Sequence[str]) -> None:  # fmt: skip
+        self.remote, self.process = remote, process
+        self.indices, self.labels = list(indices), list(labels)
 
     def send(self, message: Any) -> None:
         try:
@@ -81,8 +86,7 @@ class _CheckedRemote:
         except (EOFError, ConnectionResetError, OSError):
             self._died()
         if isinstance(message, _Failure):
-            self.process.join(JOIN_TIMEOUT_S)
-            raise VecEnvWorkerError(self.index, self.label, message.cause, message.worker_traceback)
+            self._raise(message)
         return message
 
     def close(self) -> None:
@@ -94,16 +98,25 @@ class _CheckedRemote:
             if self.remote.poll():
                 message = self.remote.recv()
                 if isinstance(message, _Failure):
-                    self.process.join(JOIN_TIMEOUT_S)
-                    raise VecEnvWorkerError(
-                        self.index, self.label, message.cause, message.worker_traceback
-                    )
+                    self._raise(message)
         self.process.join(JOIN_TIMEOUT_S)
         code = self.process.exitcode
         how = f"exit code {code}"
         if code is not None and code < 0:
             how = f"killed by signal {signal.Signals(-code).name}"
-        raise VecEnvWorkerError(self.index, self.label, f"the worker died without a reply ({how})")
+        label = self.labels[0]
+        if len(self.indices) > 1:
+            label += f"; the worker of environments {self.indices[0]}-{self.indices[-1]}"
+        raise VecEnvWorkerError(self.indices[0], label, f"the worker died without a reply ({how})")
+
+    def _raise(self, failure: _Failure) -> None:
+        """Raise ``failure`` as a VecEnvWorkerError naming its environment (the worker's first
+        when the failure does not say which), the worker reaped."""
+        self.process.join(JOIN_TIMEOUT_S)
+        k = failure.index if failure.index is not None and failure.index < len(self.indices) else 0
+        raise VecEnvWorkerError(
+            self.indices[k], self.labels[k], failure.cause, failure.worker_traceback
+        )
 
 
 class CheckedSubprocVecEnv(SubprocVecEnv):
@@ -116,25 +129,16 @@ class CheckedSubprocVecEnv(SubprocVecEnv):
         start_method: str | None = None,
         labels: Sequence[str] | None = None,
     ) -> None:
-        if start_method is None:
-            start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-        ctx = mp.get_context(start_method)
+        ctx = worker_context(start_method)
         labels = list(labels) if labels is not None else [f"env {k}" for k in range(len(env_fns))]
         if len(labels) != len(env_fns):
             raise ValueError(f"{len(labels)} labels for {len(env_fns)} environments")
         self.waiting, self.closed = False, False
         self.remotes, self.processes = [], []
         for index, fn in enumerate(env_fns):
-            parent_end, worker_end = ctx.Pipe()
-            process = ctx.Process(
-                target=_guarded_worker,
-                args=(worker_end, parent_end, CloudpickleWrapper(fn)),
-                daemon=True,  # no orphan workers if the parent dies
-            )
-            process.start()
-            worker_end.close()
-            self.processes.append(process)
-            self.remotes.append(_CheckedRemote(parent_end, process, index, labels[index]))
+            remote = start_worker(ctx, _guarded_worker, fn, [index], [labels[index]])
+            self.processes.append(remote.process)
+            self.remotes.append(remote)
         try:  # SB3 asks the first worker for the spaces, then every one for its render mode
             self.remotes[0].send(("get_spaces", None))
             observation_space, action_space = self.remotes[0].recv()
@@ -153,19 +157,46 @@ class CheckedSubprocVecEnv(SubprocVecEnv):
 
     def close(self) -> None:
         """Close every worker, the live ones politely and the dead ones reaped."""
-        if self.closed:
-            return
-        for remote, process in zip(self.remotes, self.processes, strict=True):
-            if process.is_alive():
-                with contextlib.suppress(VecEnvWorkerError, OSError):
-                    if self.waiting:
-                        remote.recv()
-                    remote.send(("close", None))
-        for process in self.processes:
+        if not self.closed:
+            close_workers(self.remotes, self.processes, self.waiting)
+            self.closed = True
+
+
+def worker_context(start_method: str | None = None) -> Any:
+    """The multiprocessing context of the workers: ``start_method``, by default forkserver
+    where the platform has it (a fresh interpreter without the parent's threads), else spawn."""
+    if start_method is None:
+        start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+    return mp.get_context(start_method)
+
+
+def start_worker(ctx: Any, target: Callable, payload: Any, indices: Sequence[int],
+                 labels: Sequence[str]) -> _CheckedRemote:  # fmt: skip
+    """Start ``target(worker_end, parent_end, CloudpickleWrapper(payload))`` in a daemon
+    process (no orphan workers if the parent dies); its checked remote for ``indices``."""
+    parent_end, worker_end = ctx.Pipe()
+    process = ctx.Process(
+        target=target, args=(worker_end, parent_end, CloudpickleWrapper(payload)), daemon=True
+    )
+    process.start()
+    worker_end.close()
+    return _CheckedRemote(parent_end, process, indices, labels)
+
+
+def close_workers(remotes: Sequence[_CheckedRemote], processes: Sequence[Any],
+                  waiting: bool) -> None:  # fmt: skip
+    """Close the workers, the live ones politely (their pending reply read first when
+    ``waiting``) and the dead or stuck ones reaped."""
+    for remote, process in zip(remotes, processes, strict=True):
+        if process.is_alive():
+            with contextlib.suppress(VecEnvWorkerError, OSError):
+                if waiting:
+                    remote.recv()
+                remote.send(("close", None))
+    for process in processes:
+        process.join(JOIN_TIMEOUT_S)
+        if process.is_alive():
+            process.terminate()
             process.join(JOIN_TIMEOUT_S)
-            if process.is_alive():
-                process.terminate()
-                process.join(JOIN_TIMEOUT_S)
-        for remote in self.remotes:
-            remote.close()
-        self.closed = True
+    for remote in remotes:
+        remote.close()
