@@ -23,8 +23,10 @@ Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnorm
 (its normalisation statistics), ``best_model.zip`` and ``best_model_vecnormalize.pkl`` (once an
 evaluation has run; the statistics it was evaluated with), ``curriculum.json`` (with a
 curriculum: where the difficulty rose), checkpoints and TensorBoard logs (when tensorboard is
-installed), and lists what it wrote. A progress bar (tqdm) goes to stderr. Environments run in
-``CheckedSubprocVecEnv`` workers: a worker's failure names the environment and the cause.
+installed), and lists what it wrote. A progress bar (tqdm) goes to stderr. The ``--n-envs``
+environments run ``--processes`` worker processes of N vehicles each (``--processes 1``: all in
+this process; ``skidsteer_env.envs.sb3_vector``): a worker's failure names the environment and
+the cause. Environment ``k`` is seeded ``--seed + 1000 k`` in every layout.
 ``--resume CHECKPOINT.zip`` continues a run to ``--total-timesteps`` in all, with the
 checkpoint's normalisation statistics, its curriculum level (``curriculum.json``) and its
 evaluation history (``evaluations.npz``: ``best_model.zip`` is replaced only by a better one).
@@ -50,6 +52,8 @@ from skidsteer_env.errors import SkidSteerError
 from skidsteer_env.io import atomic_path, write_json
 
 AGENTS = Path(__file__).resolve().parent / "agents"
+DEFAULT_PROCESSES = 2  # worker processes when --processes is not given (this machine's cores)
+LAYOUTS = ("vector", "subproc")
 INSTALL_HINT = (
     "python train.py needs the train extra (stable-baselines3, torch): run `make demo`, or "
     "`.venv/bin/python -m pip install -c constraints.txt -e '.[train]'` (constraints.txt pins "
@@ -65,7 +69,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--total-timesteps", type=count_arg, default=1_000_000,
                    help="environment steps of the run (with --resume: in all, the "
                    "checkpoint's included)")  # fmt: skip
-    p.add_argument("--n-envs", type=count_arg, default=2)
+    p.add_argument("--n-envs", type=count_arg, default=2,
+                   help="environments (vehicles) in all, over --processes")  # fmt: skip
+    p.add_argument("--processes", type=count_arg, default=None,
+                   help=f"worker processes holding the environments (default: "
+                   f"{DEFAULT_PROCESSES}, at most --n-envs; 1: all in this process)")  # fmt: skip
+    p.add_argument("--layout", choices=LAYOUTS, default="vector",
+                   help="vector (default): N environments per process, one round trip per "
+                   "worker; subproc: one CheckedSubprocVecEnv worker per environment (the "
+                   "earlier layout, for comparison)")  # fmt: skip
     p.add_argument("--seed", type=seed_arg, default=0)
     p.add_argument("--out", default=None, help="output folder (default runs/<algo>)")
     p.add_argument(
@@ -93,20 +105,52 @@ def make_env(env_kwargs: dict[str, Any], seed: int, rank: int, expert: str | Non
 
     def thunk():
         import gymnasium as gym
-        from stable_baselines3.common.monitor import Monitor
 
         import skidsteer_env  # noqa: F401  (registers the environment)
 
         env = gym.make("SkidSteer/CourseFollowing-v0", **env_kwargs)
-        if expert:
-            from agents.imitation import ExpertLabels
-
-            env = ExpertLabels(env, expert)
-        env = Monitor(env)
+        for wrap in env_wrappers(expert):
+            env = wrap(env)
         env.reset(seed=seed + 1000 * rank)
         return env
 
     return thunk
+
+
+def env_wrappers(expert: str | None = None) -> list:
+    """Each training environment's wrappers, innermost first: the expert's labels
+    (``ExpertLabels``, when ``expert`` is set), then SB3's ``Monitor``."""
+    from functools import partial
+
+    from stable_baselines3.common.monitor import Monitor
+
+    wrappers: list = []
+    if expert:
+        from agents.imitation import ExpertLabels
+
+        wrappers.append(partial(ExpertLabels, expert=expert))
+    return [*wrappers, Monitor]
+
+
+def training_env(env_kwargs: dict[str, Any], n_envs: int, seed: int, expert: str | None,
+                 layout: str = "vector", processes: int | None = None):  # fmt: skip
+    """The training VecEnv: ``n_envs`` environments, environment ``k`` seeded ``seed + 1000 k``
+    whatever the layout. ``vector``: N environments per process (``sb3_vector``; ``processes``
+    workers, 1 for all in this process); ``subproc``: a ``CheckedSubprocVecEnv`` worker per
+    environment (a ``DummyVecEnv`` for one). A worker's failure names the environment."""
+    labels = [f"course={env_kwargs.get('course')}, seed {seed + 1000 * k}" for k in range(n_envs)]
+    if layout == "vector":
+        from skidsteer_env.envs.sb3_vector import make_vec_env
+
+        processes = min(processes or DEFAULT_PROCESSES, n_envs)
+        seeds = [seed + 1000 * k for k in range(n_envs)]
+        return make_vec_env(env_kwargs, n_envs, processes, seeds, env_wrappers(expert), labels)
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from skidsteer_env.envs.vector import CheckedSubprocVecEnv
+
+    makers = [make_env(env_kwargs, seed, k, expert=expert) for k in range(n_envs)]
+    return CheckedSubprocVecEnv(makers, labels=labels) if n_envs > 1 else DummyVecEnv(makers)
 
 
 def build_model(cfg: dict[str, Any], venv, out: Path, seed: int, resume: str | None,
@@ -260,16 +304,8 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from skidsteer_env.envs.vector import CheckedSubprocVecEnv
-
-    env_kwargs = dict(cfg["env"])
-    makers = [make_env(env_kwargs, args.seed, k, expert=expert) for k in range(args.n_envs)]
-    if args.n_envs > 1:
-        labels = [f"course={env_kwargs.get('course')}, seed {args.seed + 1000 * k}"
-                  for k in range(args.n_envs)]  # fmt: skip
-        venv = CheckedSubprocVecEnv(makers, labels=labels)
-    else:
-        venv = DummyVecEnv(makers)
+    venv = training_env(dict(cfg["env"]), args.n_envs, args.seed, expert, args.layout,
+                        args.processes)  # fmt: skip
     eval_env = DummyVecEnv([make_env(eval_kwargs, args.seed + 99, 0)])
     anchored = None
     if anchor is not None:

@@ -164,7 +164,8 @@ def _answer(venv: SB3VecEnv, cmd: str, data: Any) -> Any:
     if cmd == "get_attr":
         return venv.get_attr(data[0], data[1])
     if cmd == "set_attr":
-        return venv.set_attr(*data)
+        venv.set_attr(*data)
+        return [None] * len(data[2])
     if cmd == "is_wrapped":
         return venv.env_is_wrapped(*data)
     if cmd == "get_images":
