@@ -220,6 +220,20 @@ def _parser() -> argparse.ArgumentParser:
     perf.add_argument("--vehicle", default="prototype")
     perf.add_argument("--terrain", default=None, help="soil of the flat ground")
     perf.add_argument("--env", action="store_true", help="also environment steps per second")
+    perf.add_argument(
+        "--vector",
+        type=count_arg,
+        default=None,
+        metavar="N",
+        help="--env: also the vector environment of N vehicles in one process",
+    )
+    perf.add_argument(
+        "--processes",
+        type=count_arg,
+        default=None,
+        metavar="P",
+        help="--env --vector N: also P worker processes of N vehicles each",
+    )
     perf.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     perf.add_argument(
         "--memory", action="store_true",
@@ -526,6 +540,11 @@ def _perf(args: argparse.Namespace) -> int:
     from skidsteer_env.terrain.ground import as_terrain
 
     _sim_config(args)  # the time step's range, before anything runs
+    if args.vector is not None and not args.env:
+        raise ConfigError("--vector", "vector", f"{args.vector} without --env", "with --env")
+    if args.processes is not None and args.vector is None:
+        raise ConfigError("--processes", "processes", f"{args.processes} without --vector",
+                          "with --env --vector N")  # fmt: skip
     load_vehicle(args.vehicle, args.overrides)
     if args.terrain is not None:
         as_terrain(args.terrain)
@@ -539,7 +558,7 @@ def _perf(args: argparse.Namespace) -> int:
     if args.env:
         from skidsteer_env.perf import measure_env
 
-        figures |= measure_env()
+        figures |= measure_env(vector=args.vector, processes=args.processes)
     if args.json:
         print(json.dumps(figures))
     else:

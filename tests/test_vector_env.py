@@ -214,3 +214,30 @@ def test_processes_times_vehicles_match_and_name_a_failed_environment():
         venv.step(bad)
     assert venv.closed and not any(p.is_alive() for p in venv.processes)
     assert not [p for p in mp.active_children() if p.name.startswith("ForkServerProcess")]
+
+
+def _same_arrays(a, b) -> bool:
+    """Equal dicts of arrays, dtypes and shapes included (object arrays element by element)."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same_arrays(a[k], b[k]) for k in a)
+    if a.dtype != b.dtype or a.shape != b.shape:
+        return False
+    if a.dtype == object:
+        return all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return bool(np.array_equal(a, b, equal_nan=a.dtype.kind == "f"))
+
+
+def test_batched_info_is_gymnasiums_add_info_in_one_pass():
+    from skidsteer_env.envs.vector_env import CourseFollowingVectorEnv, batched_info
+
+    env = gym.make(ENV_ID, course="flat", max_distance=10.0)
+    obs, reset_info = env.reset(seed=1)
+    step = env.step(np.array([0.5, 0.5], np.float32))
+    env.close()
+    infos = [step[4], {}, reset_info | {"final_obs": step[0], "final_info": step[4]}]
+    vector = CourseFollowingVectorEnv.__new__(CourseFollowingVectorEnv)
+    vector.num_envs = len(infos)
+    expected: dict = {}
+    for i, info in enumerate(infos):
+        expected = vector._add_info(expected, info, i)
+    assert _same_arrays(batched_info(infos), expected)

@@ -147,12 +147,12 @@ class CourseFollowingVectorEnv(VectorEnv):
             mask = _checked_mask(options.pop("reset_mask"), self.num_envs)
         indices = np.flatnonzero(mask).tolist()
         obs, infos = self.reset_envs(indices, [seeds[i] for i in indices], options or None)
-        vector_info: dict[str, Any] = {}
+        every: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i, info in zip(indices, infos, strict=True):
-            vector_info = self._add_info(vector_info, info, i)
+            every[i] = info
         if obs:
             self._obs[indices] = np.stack(obs)
-        return self._obs.copy(), vector_info
+        return self._obs.copy(), batched_info(every)
 
     def seeds(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
         """One seed per environment: None, ``s + i`` for an int ``s``, or the list given."""
@@ -200,10 +200,7 @@ class CourseFollowingVectorEnv(VectorEnv):
             ended[:] = False
         self._ended = ended
         self._obs = obs
-        vector_info: dict[str, Any] = {}
-        for i, info in enumerate(infos):
-            vector_info = self._add_info(vector_info, info, i)
-        return obs.copy(), rewards, terminated, truncated, vector_info
+        return obs.copy(), rewards, terminated, truncated, batched_info(infos)
 
     def _reset_into(self, indices: list[int], obs: np.ndarray, infos: list[dict]) -> None:
         """Reset ``indices`` (no seed: their generators go on) into ``obs`` and ``infos``."""
@@ -241,6 +238,39 @@ class CourseFollowingVectorEnv(VectorEnv):
     def close_extras(self, **kwargs: Any) -> None:
         for env in getattr(self, "envs", []):
             env.close()
+
+
+def batched_info(infos: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One info dict per environment as Gymnasium's dict of arrays: each key's values in an
+    array (dtype of its first value: a number's type, an array's dtype, else object; nested
+    dicts batched alike), its mask under ``_key``. The same result as
+    ``VectorEnv._add_info`` applied environment by environment, in one pass per key."""
+    n, out = len(infos), {}
+    for key in dict.fromkeys(k for info in infos for k in info):
+        mask = np.fromiter((key in info for info in infos), bool, n)
+        rows = np.flatnonzero(mask)
+        first = infos[rows[0]][key]
+        if isinstance(first, dict) and key != "final_obs":
+            out[key] = batched_info([info.get(key, {}) for info in infos])
+        else:
+            out[key] = _column([infos[i][key] for i in rows], rows, first, n, key == "final_obs")
+        out[f"_{key}"] = mask
+    return out
+
+
+def _column(values: list[Any], rows: np.ndarray, first: Any, n: int, objects: bool) -> np.ndarray:
+    """``values`` at ``rows`` of an array of ``n`` (see :func:`batched_info` for the dtype)."""
+    if not objects and (type(first) in (int, float, bool) or isinstance(first, np.number)):
+        array = np.zeros(n, dtype=type(first))
+        array[rows] = values
+    elif not objects and isinstance(first, np.ndarray):
+        array = np.zeros((n, *first.shape), dtype=first.dtype)
+        array[rows] = values
+    else:
+        array = np.full(n, None, dtype=object)
+        for i, value in zip(rows, values, strict=True):
+            array[i] = value
+    return array
 
 
 def _made(index: int, render_mode: str | None, wrappers: Sequence[Wrapper],
