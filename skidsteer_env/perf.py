@@ -79,6 +79,9 @@ def measure(
     }
 
 
+ROUNDS = 6  # interleaved timing rounds: a load that changes over the run hits every rate alike
+
+
 def measure_env(
     steps: int = 600,
     course: str = "perryman-a",
@@ -90,11 +93,16 @@ def measure_env(
     SubprocVecEnv of two.
 
     The floor (``floor_env_steps_per_s``) is the same vehicle's bare PyBullet substeps
-    (:func:`_bare_substeps`: the same reads, force calls and steps, none of our computation),
-    as many per environment step as the environment takes, timed in the same run;
-    ``floor_fraction`` is the environment's rate over it. With ``vector`` = N, also the native
-    vector environment of N vehicles in this process (:func:`measure_vector`), and with
-    ``processes`` = P, P worker processes of N vehicles each (:func:`measure_processes`).
+    (:func:`_bare_substeps`: the same reads, force calls and steps, none of our computation;
+    on a second copy of the environment, so that the timed one keeps a consistent state), as
+    many per environment step as the environment takes; ``floor_fraction`` is the
+    environment's rate over it. With ``vector`` = N, also the native vector environment of N
+    vehicles in this process (``vector_*``: vehicle steps per second, their fraction of N times
+    the floor, i.e. of the floor rate, and the speed-up over one environment) and the SB3
+    adapter over N vehicles (``sb3_vector_*``); with ``processes`` = P, P worker processes of N
+    vehicles each against the SB3 adapter of N in one process (``processes_*``). Every rate is
+    timed in :data:`ROUNDS` interleaved rounds of ``steps`` vehicle steps in all (twice that
+    for the batches), so the ratios hold on a machine whose load changes.
 
     Also the SubprocVecEnv round trip of a trivial environment (CartPole): what every vector
     step costs on this machine beyond the environments' own work (pipes, pickling, waking the
@@ -106,19 +114,119 @@ def measure_env(
 
     kwargs = {"course": course, "max_distance": 2000.0}
     action = np.array([0.05, 0.05], dtype=np.float32)
-    env = gym.make(ENV_ID, **kwargs)
-    env.reset(seed=0)
-    for _ in range(10):  # warm-up: kernels loaded
-        env.step(action)
-    start = time.perf_counter()
-    for _ in range(steps):
-        _, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            env.reset()
-    single = steps / (time.perf_counter() - start)
+    env, bare_env = gym.make(ENV_ID, **kwargs), gym.make(ENV_ID, **kwargs)
+    for e in (env, bare_env):
+        e.reset(seed=0)
+        for _ in range(10):  # warm-up: kernels loaded, vehicle moving
+            e.step(action)
     substeps = env.unwrapped._substeps
-    floor = steps / _bare_substeps(env.unwrapped.sim, steps * substeps)
-    env.close()
+    per_round = max(1, steps // ROUNDS)
+    blocks = {"env": _env_block(env, action, per_round),
+              "floor": _floor_block(bare_env.unwrapped.sim, substeps, per_round)}  # fmt: skip
+    closers = [env.close, bare_env.close]
+    if vector:
+        closers += _vector_blocks(blocks, vector, processes, kwargs, action, 2 * per_round)
+    try:
+        rates = _interleaved(blocks)
+    finally:
+        for close in closers:
+            close()
+    figures = _env_figures(rates, substeps, vector, processes)
+    paired = 2.0 / _vec_step_s(lambda: gym.make(f"skidsteer_env:{ENV_ID}", **kwargs), action, steps)
+    # the machine's floor: a vector step of a trivial environment is pure inter-process cost
+    round_trip = _vec_step_s(lambda: gym.make("CartPole-v1"), np.int64(0), 10 * steps)
+    step_s = 1.0 / rates["env"]
+    return figures | {
+        "vec_steps_per_s_2": paired,
+        "vec_speedup_2": paired / rates["env"],
+        "vec_round_trip_us": 1e6 * round_trip,
+        "vec_speedup_bound_2": 2.0 * step_s / (step_s + round_trip),
+    }
+
+
+Block = Any  # a callable that runs a block: (vehicle steps, seconds they took)
+
+
+def _env_block(env: Any, action: np.ndarray, steps: int) -> Block:
+    def block() -> tuple[int, float]:
+        start = time.perf_counter()
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+        return steps, time.perf_counter() - start
+
+    return block
+
+
+def _floor_block(sim: Simulator, substeps: int, steps: int) -> Block:
+    """``steps`` environment steps' worth of bare substeps (timed by the bare loop itself)."""
+
+    def block() -> tuple[int, float]:
+        return steps, _bare_substeps(sim, steps * substeps)
+
+    return block
+
+
+def _batch_block(step: Any, actions: np.ndarray, vehicle_steps: int) -> Block:
+    batch_steps = max(1, -(-vehicle_steps // len(actions)))
+
+    def block() -> tuple[int, float]:
+        start = time.perf_counter()
+        for _ in range(batch_steps):
+            step(actions)
+        return batch_steps * len(actions), time.perf_counter() - start
+
+    return block
+
+
+def _vector_blocks(blocks: dict[str, Block], n: int, processes: int | None,
+                   kwargs: dict[str, Any], action: np.ndarray,
+                   vehicle_steps: int) -> list[Any]:  # fmt: skip
+    """Add the vector environment's blocks (and the SB3 adapter's and P processes', when SB3
+    is installed and asked for) to ``blocks``; return their close methods."""
+    from skidsteer_env.envs.vector_env import CourseFollowingVectorEnv
+
+    actions = np.repeat(action[None], n, axis=0)
+    vec = CourseFollowingVectorEnv(n, **kwargs)
+    vec.reset(seed=0)
+    blocks["vector"] = _batch_block(vec.step, actions, vehicle_steps)
+    closers = [vec.close]
+    if importlib.util.find_spec("stable_baselines3") is None:
+        return closers
+    from skidsteer_env.envs.sb3_vector import make_vec_env
+
+    sb3 = make_vec_env(kwargs, n, 1, seeds=list(range(n)))
+    blocks["sb3_vector"] = _batch_block(sb3.step, actions, vehicle_steps)
+    closers.append(sb3.close)
+    if processes:
+        venv = make_vec_env(kwargs, processes * n, processes, seeds=list(range(processes * n)))
+        all_actions = np.repeat(action[None], processes * n, axis=0)
+        blocks["processes"] = _batch_block(venv.step, all_actions, processes * vehicle_steps)
+        closers.append(venv.close)
+    for name in ("vector", "sb3_vector", "processes"):  # warm-up: every world stepped
+        if name in blocks:
+            blocks[name]()
+    return closers
+
+
+def _interleaved(blocks: dict[str, Block]) -> dict[str, float]:
+    """Vehicle steps per second of each block over :data:`ROUNDS` rounds that run every
+    block in turn."""
+    seconds = dict.fromkeys(blocks, 0.0)
+    done = dict.fromkeys(blocks, 0)
+    for _ in range(ROUNDS):
+        for name, block in blocks.items():
+            steps, elapsed = block()
+            done[name] += steps
+            seconds[name] += elapsed
+    return {name: done[name] / seconds[name] for name in blocks}
+
+
+def _env_figures(rates: dict[str, float], substeps: int, vector: int | None,
+                 processes: int | None) -> dict[str, Any]:  # fmt: skip
+    """The figures of :func:`measure_env` from the rates of :func:`_interleaved`."""
+    single, floor = rates["env"], rates["floor"]
     figures = {
         "env_steps_per_s": single,
         "floor_env_steps_per_s": floor,
@@ -127,88 +235,17 @@ def measure_env(
         "control_rate_hz": 20.0,
         "load_average_1min": os.getloadavg()[0],
     }
-    if vector:
-        figures |= measure_vector(vector, kwargs, action, 2 * steps, single, floor)
-        if processes:
-            figures |= measure_processes(processes, vector, kwargs, action, 2 * steps)
-    paired = 2.0 / _vec_step_s(lambda: gym.make(f"skidsteer_env:{ENV_ID}", **kwargs), action, steps)
-    # the machine's floor: a vector step of a trivial environment is pure inter-process cost
-    round_trip = _vec_step_s(lambda: gym.make("CartPole-v1"), np.int64(0), 10 * steps)
-    step_s = 1.0 / single
-    return figures | {
-        "vec_steps_per_s_2": paired,
-        "vec_speedup_2": paired / single,
-        "vec_round_trip_us": 1e6 * round_trip,
-        "vec_speedup_bound_2": 2.0 * step_s / (step_s + round_trip),
-    }
-
-
-def measure_vector(n: int, kwargs: dict[str, Any], action: np.ndarray, vehicle_steps: int,
-                   single: float, floor: float) -> dict[str, Any]:  # fmt: skip
-    """The native vector environment of ``n`` vehicles in this process
-    (``gym.make_vec(..., vectorization_mode="vector_entry_point")``), about ``vehicle_steps``
-    vehicle steps: vehicle steps per second, its fraction of ``n`` times the bare floor
-    (``floor``, per vehicle) and its speed-up over one environment (``single``) on one core;
-    also the SB3 adapter over the same vehicles."""
-    from skidsteer_env.envs.vector_env import CourseFollowingVectorEnv
-
-    batch_steps = max(50, -(-vehicle_steps // n))
-    actions = np.repeat(action[None], n, axis=0)
-    vec = CourseFollowingVectorEnv(n, **kwargs)
-    vec.reset(seed=0)
-    rate = _vehicle_rate(vec.step, actions, batch_steps)
-    vec.close()
-    figures = {
-        "vector_n": n,
-        "vector_env_steps_per_s": rate,
-        "vector_floor_fraction": rate / floor,
-        "vector_speedup": rate / single,
-    }
-    if importlib.util.find_spec("stable_baselines3") is not None:
-        from skidsteer_env.envs.sb3_vector import make_vec_env
-
-        sb3 = make_vec_env(kwargs, n, 1, seeds=list(range(n)))
-        sb3_rate = _vehicle_rate(sb3.step, actions, batch_steps)
-        sb3.close()
-        figures |= {"sb3_vector_env_steps_per_s": sb3_rate, "sb3_vector_speedup": sb3_rate / single}
+    if "vector" in rates:
+        figures |= {"vector_n": vector, "vector_env_steps_per_s": rates["vector"],
+                    "vector_floor_fraction": rates["vector"] / floor,
+                    "vector_speedup": rates["vector"] / single}  # fmt: skip
+    if "sb3_vector" in rates:
+        figures |= {"sb3_vector_env_steps_per_s": rates["sb3_vector"],
+                    "sb3_vector_speedup": rates["sb3_vector"] / single}  # fmt: skip
+    if "processes" in rates:
+        figures |= {"processes": processes, "processes_env_steps_per_s": rates["processes"],
+                    "processes_speedup": rates["processes"] / rates["sb3_vector"]}  # fmt: skip
     return figures
-
-
-def measure_processes(p: int, n: int, kwargs: dict[str, Any], action: np.ndarray,
-                      vehicle_steps: int) -> dict[str, Any]:  # fmt: skip
-    """``p`` worker processes of ``n`` vehicles each (``sb3_vector.ProcessVecEnv``), about
-    ``vehicle_steps`` vehicle steps per process: vehicle steps per second in all, and the
-    speed-up over the SB3 adapter of ``n`` vehicles in one process measured just before it."""
-    from skidsteer_env.envs.sb3_vector import make_vec_env
-
-    batch_steps = max(50, -(-vehicle_steps // n))
-    one = make_vec_env(kwargs, n, 1, seeds=list(range(n)))
-    one_rate = _vehicle_rate(one.step, np.repeat(action[None], n, axis=0), batch_steps)
-    one.close()
-    venv = make_vec_env(kwargs, p * n, p, seeds=list(range(p * n)))
-    rate = _vehicle_rate(venv.step, np.repeat(action[None], p * n, axis=0), batch_steps)
-    venv.close()
-    return {
-        "processes": p,
-        "processes_env_steps_per_s": rate,
-        "processes_one_env_steps_per_s": one_rate,
-        "processes_speedup": rate / one_rate,
-    }
-
-
-def _vehicle_rate(step: Any, actions: np.ndarray, steps: int) -> float:
-    """Vehicle steps per second of ``steps`` calls of ``step(actions)`` (a row a vehicle)."""
-    return len(actions) * steps / _stepped_s(step, actions, steps)
-
-
-def _stepped_s(step: Any, actions: np.ndarray, steps: int) -> float:
-    """Seconds for ``steps`` calls of ``step(actions)`` after 10 of warm-up."""
-    for _ in range(10):
-        step(actions)
-    start = time.perf_counter()
-    for _ in range(steps):
-        step(actions)
-    return time.perf_counter() - start
 
 
 def _vec_step_s(make_env, action, steps: int) -> float:
@@ -217,6 +254,8 @@ def _vec_step_s(make_env, action, steps: int) -> float:
 
     vec = SubprocVecEnv([make_env] * 2)
     vec.reset()
-    elapsed = _stepped_s(vec.step, np.stack([action, action]), steps)
+    block = _batch_block(vec.step, np.stack([action, action]), 20)
+    block()  # warm-up
+    elapsed = _batch_block(vec.step, np.stack([action, action]), 2 * steps)()[1]
     vec.close()
     return elapsed / steps

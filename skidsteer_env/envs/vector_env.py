@@ -247,29 +247,33 @@ def batched_info(infos: Sequence[dict[str, Any]]) -> dict[str, Any]:
     ``VectorEnv._add_info`` applied environment by environment, in one pass per key."""
     n, out = len(infos), {}
     for key in dict.fromkeys(k for info in infos for k in info):
-        mask = np.fromiter((key in info for info in infos), bool, n)
-        rows = np.flatnonzero(mask)
+        present = [key in info for info in infos]
+        rows = range(n) if all(present) else [i for i in range(n) if present[i]]
         first = infos[rows[0]][key]
         if isinstance(first, dict) and key != "final_obs":
             out[key] = batched_info([info.get(key, {}) for info in infos])
         else:
             out[key] = _column([infos[i][key] for i in rows], rows, first, n, key == "final_obs")
-        out[f"_{key}"] = mask
+        out[f"_{key}"] = np.array(present, dtype=bool)
     return out
 
 
-def _column(values: list[Any], rows: np.ndarray, first: Any, n: int, objects: bool) -> np.ndarray:
+def _column(values: list[Any], rows: Sequence[int], first: Any, n: int,
+            objects: bool) -> np.ndarray:  # fmt: skip
     """``values`` at ``rows`` of an array of ``n`` (see :func:`batched_info` for the dtype)."""
     if not objects and (type(first) in (int, float, bool) or isinstance(first, np.number)):
-        array = np.zeros(n, dtype=type(first))
-        array[rows] = values
+        dtype, shape = type(first), (n,)
     elif not objects and isinstance(first, np.ndarray):
-        array = np.zeros((n, *first.shape), dtype=first.dtype)
-        array[rows] = values
+        dtype, shape = first.dtype, (n, *first.shape)
     else:
         array = np.full(n, None, dtype=object)
         for i, value in zip(rows, values, strict=True):
             array[i] = value
+        return array
+    if len(rows) == n:
+        return np.array(values, dtype=dtype)
+    array = np.zeros(shape, dtype=dtype)
+    array[list(rows)] = values
     return array
 
 
