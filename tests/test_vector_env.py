@@ -241,3 +241,22 @@ def test_batched_info_is_gymnasiums_add_info_in_one_pass():
     for i, info in enumerate(infos):
         expected = vector._add_info(expected, info, i)
     assert _same_arrays(batched_info(infos), expected)
+
+
+def test_train_learns_the_same_policy_in_every_layout(tmp_path):
+    """Environment k has the same seed and the same place in the rollout whichever process
+    holds it: a PPO run is bit for bit the same with all environments in the learner's process
+    and over 2 workers (and so as with one worker per environment, the earlier layout)."""
+    import torch
+    from stable_baselines3 import PPO
+
+    import train
+    from tests.tiny_run import TINY
+
+    weights = []
+    for processes in ("1", "2"):
+        out = tmp_path / processes
+        assert train.main([*TINY, "--n-envs", "3", "--total-timesteps", "128", "--out", str(out),
+                           "--processes", processes]) == 0  # fmt: skip
+        weights.append(PPO.load(out / "final_model.zip", device="cpu").policy.state_dict())
+    assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
