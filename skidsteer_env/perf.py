@@ -4,6 +4,8 @@ The full model runs on flat hard ground, driven in a gentle turn so that every c
 exercised. In the same process, the same multibody is then stepped "bare": the same PyBullet
 state queries and the same force and torque calls (with the last computed values), but none of
 our computation. The ratio of the two costs is the overhead of this package over PyBullet.
+``--env`` (:func:`measure_env`) does the same for the environment step, and for N vehicles per
+process and P processes (``--vector``, ``--processes``).
 """
 
 from __future__ import annotations
