@@ -204,6 +204,20 @@ def _check_mirror(cfg: dict[str, Any]) -> None:
         ppo_only(cfg, "mirror_passes")
 
 
+def _check_layout(args: argparse.Namespace) -> None:
+    """``--processes``: with the vector layout only, at most ``--n-envs`` (a ConfigError)."""
+    from skidsteer_env.errors import ConfigError
+
+    if args.processes is None:
+        return
+    if args.layout != "vector":
+        raise ConfigError("train.py", "--processes", f"{args.processes} with --layout "
+                          f"{args.layout}", "--processes with --layout vector")  # fmt: skip
+    if args.processes > args.n_envs:
+        raise ConfigError("train.py", "--processes", f"{args.processes} for --n-envs "
+                          f"{args.n_envs}", "at most --n-envs")  # fmt: skip
+
+
 def _check_train_extra() -> None:
     """A clear error (not a ModuleNotFoundError) when stable-baselines3 or torch is missing."""
     missing = [m for m in ("torch", "stable_baselines3") if importlib.util.find_spec(m) is None]
@@ -285,6 +299,7 @@ def main(argv: list[str] | None = None) -> int:
         imitation = None if args.resume else _imitation(cfg)
         anchor = _anchor(cfg)
         expert = _expert(imitation, anchor)
+        _check_layout(args)
         if args.resume:
             _check_resume(Path(args.resume), cfg["normalize"], args.total_timesteps)
         start = None if args.resume else warm_start(cfg)  # a resumed run has its weights

@@ -249,9 +249,9 @@ def test_train_learns_the_same_policy_in_every_layout(tmp_path):
     and over 2 workers (and so as with one worker per environment, the earlier layout)."""
     import torch
     from stable_baselines3 import PPO
+    from tiny_run import TINY
 
     import train
-    from tests.tiny_run import TINY
 
     weights = []
     for processes in ("1", "2"):
@@ -260,3 +260,14 @@ def test_train_learns_the_same_policy_in_every_layout(tmp_path):
                            "--processes", processes]) == 0  # fmt: skip
         weights.append(PPO.load(out / "final_model.zip", device="cpu").policy.state_dict())
     assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
+
+
+@pytest.mark.parametrize(("flags", "fragment"), [
+    (["--processes", "3", "--n-envs", "2"], "--processes: 3 for --n-envs 2"),
+    (["--processes", "2", "--layout", "subproc"], "--processes: 2 with --layout subproc"),
+])  # fmt: skip
+def test_train_refuses_a_layout_it_cannot_make(tmp_path, capsys, flags, fragment):
+    from tiny_run import assert_refused
+
+    out = tmp_path / "o"
+    assert_refused(["--out", str(out), *flags], out, capsys, fragment)
