@@ -4,10 +4,14 @@ The full model runs on flat hard ground, driven in a gentle turn so that every c
 exercised. In the same process, the same multibody is then stepped "bare": the same PyBullet
 state queries and the same force and torque calls (with the last computed values), but none of
 our computation. The ratio of the two costs is the overhead of this package over PyBullet.
+``--env`` (:func:`measure_env`) does the same for the environment step, and for N vehicles per
+process and P processes (``--vector``, ``--processes``).
 """
 
 from __future__ import annotations
 
+import importlib.util
+import os
 import time
 from typing import Any
 
@@ -77,9 +81,30 @@ def measure(
     }
 
 
-def measure_env(steps: int = 600, course: str = "perryman-a") -> dict[str, Any]:
+ROUNDS = 6  # interleaved timing rounds: a load that changes over the run hits every rate alike
+
+
+def measure_env(
+    steps: int = 600,
+    course: str = "perryman-a",
+    vector: int | None = None,
+    processes: int | None = None,
+) -> dict[str, Any]:
     """Environment steps per second of SkidSteer/CourseFollowing-v0 at its default control
-    rate (one process, constant gentle action), and the speed-up of a SubprocVecEnv of two.
+    rate (one process, constant gentle action) against its floor, and the speed-up of a
+    SubprocVecEnv of two.
+
+    The floor (``floor_env_steps_per_s``) is the same vehicle's bare PyBullet substeps
+    (:func:`_bare_substeps`: the same reads, force calls and steps, none of our computation;
+    on a second copy of the environment, so that the timed one keeps a consistent state), as
+    many per environment step as the environment takes; ``floor_fraction`` is the
+    environment's rate over it. With ``vector`` = N, also the native vector environment of N
+    vehicles in this process (``vector_*``: vehicle steps per second, their fraction of N times
+    the floor, i.e. of the floor rate, and the speed-up over one environment) and the SB3
+    adapter over N vehicles (``sb3_vector_*``); with ``processes`` = P, P worker processes of N
+    vehicles each against the SB3 adapter of N in one process (``processes_*``). Every rate is
+    timed in :data:`ROUNDS` interleaved rounds of ``steps`` vehicle steps in all (twice that
+    for the batches), so the ratios hold on a machine whose load changes.
 
     Also the SubprocVecEnv round trip of a trivial environment (CartPole): what every vector
     step costs on this machine beyond the environments' own work (pipes, pickling, waking the
@@ -91,29 +116,138 @@ def measure_env(steps: int = 600, course: str = "perryman-a") -> dict[str, Any]:
 
     kwargs = {"course": course, "max_distance": 2000.0}
     action = np.array([0.05, 0.05], dtype=np.float32)
-    env = gym.make(ENV_ID, **kwargs)
-    env.reset(seed=0)
-    for _ in range(10):  # warm-up: kernels loaded
-        env.step(action)
-    start = time.perf_counter()
-    for _ in range(steps):
-        _, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            env.reset()
-    single = steps / (time.perf_counter() - start)
-    env.close()
+    env, bare_env = gym.make(ENV_ID, **kwargs), gym.make(ENV_ID, **kwargs)
+    for e in (env, bare_env):
+        e.reset(seed=0)
+        for _ in range(10):  # warm-up: kernels loaded, vehicle moving
+            e.step(action)
+    substeps = env.unwrapped._substeps
+    per_round = max(1, steps // ROUNDS)
+    blocks = {"env": _env_block(env, action, per_round),
+              "floor": _floor_block(bare_env.unwrapped.sim, substeps, per_round)}  # fmt: skip
+    closers = [env.close, bare_env.close]
+    if vector:
+        closers += _vector_blocks(blocks, vector, processes, kwargs, action, 2 * per_round)
+    try:
+        rates = _interleaved(blocks)
+    finally:
+        for close in closers:
+            close()
+    figures = _env_figures(rates, substeps, vector, processes)
     paired = 2.0 / _vec_step_s(lambda: gym.make(f"skidsteer_env:{ENV_ID}", **kwargs), action, steps)
     # the machine's floor: a vector step of a trivial environment is pure inter-process cost
     round_trip = _vec_step_s(lambda: gym.make("CartPole-v1"), np.int64(0), 10 * steps)
-    step_s = 1.0 / single
-    return {
-        "env_steps_per_s": single,
+    step_s = 1.0 / rates["env"]
+    return figures | {
         "vec_steps_per_s_2": paired,
-        "vec_speedup_2": paired / single,
+        "vec_speedup_2": paired / rates["env"],
         "vec_round_trip_us": 1e6 * round_trip,
         "vec_speedup_bound_2": 2.0 * step_s / (step_s + round_trip),
-        "control_rate_hz": 20.0,
     }
+
+
+Block = Any  # a callable that runs a block: (vehicle steps, seconds they took)
+
+
+def _env_block(env: Any, action: np.ndarray, steps: int) -> Block:
+    def block() -> tuple[int, float]:
+        start = time.perf_counter()
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+        return steps, time.perf_counter() - start
+
+    return block
+
+
+def _floor_block(sim: Simulator, substeps: int, steps: int) -> Block:
+    """``steps`` environment steps' worth of bare substeps (timed by the bare loop itself)."""
+
+    def block() -> tuple[int, float]:
+        return steps, _bare_substeps(sim, steps * substeps)
+
+    return block
+
+
+def _batch_block(step: Any, actions: np.ndarray, vehicle_steps: int) -> Block:
+    batch_steps = max(1, -(-vehicle_steps // len(actions)))
+
+    def block() -> tuple[int, float]:
+        start = time.perf_counter()
+        for _ in range(batch_steps):
+            step(actions)
+        return batch_steps * len(actions), time.perf_counter() - start
+
+    return block
+
+
+def _vector_blocks(blocks: dict[str, Block], n: int, processes: int | None,
+                   kwargs: dict[str, Any], action: np.ndarray,
+                   vehicle_steps: int) -> list[Any]:  # fmt: skip
+    """Add the vector environment's blocks (and the SB3 adapter's and P processes', when SB3
+    is installed and asked for) to ``blocks``; return their close methods."""
+    from skidsteer_env.envs.vector_env import CourseFollowingVectorEnv
+
+    actions = np.repeat(action[None], n, axis=0)
+    vec = CourseFollowingVectorEnv(n, **kwargs)
+    vec.reset(seed=0)
+    blocks["vector"] = _batch_block(vec.step, actions, vehicle_steps)
+    closers = [vec.close]
+    if importlib.util.find_spec("stable_baselines3") is None:
+        return closers
+    from skidsteer_env.envs.sb3_vector import make_vec_env
+
+    sb3 = make_vec_env(kwargs, n, 1, seeds=list(range(n)))
+    blocks["sb3_vector"] = _batch_block(sb3.step, actions, vehicle_steps)
+    closers.append(sb3.close)
+    if processes:
+        venv = make_vec_env(kwargs, processes * n, processes, seeds=list(range(processes * n)))
+        all_actions = np.repeat(action[None], processes * n, axis=0)
+        blocks["processes"] = _batch_block(venv.step, all_actions, processes * vehicle_steps)
+        closers.append(venv.close)
+    for name in ("vector", "sb3_vector", "processes"):  # warm-up: every world stepped
+        if name in blocks:
+            blocks[name]()
+    return closers
+
+
+def _interleaved(blocks: dict[str, Block]) -> dict[str, float]:
+    """Vehicle steps per second of each block over :data:`ROUNDS` rounds that run every
+    block in turn."""
+    seconds = dict.fromkeys(blocks, 0.0)
+    done = dict.fromkeys(blocks, 0)
+    for _ in range(ROUNDS):
+        for name, block in blocks.items():
+            steps, elapsed = block()
+            done[name] += steps
+            seconds[name] += elapsed
+    return {name: done[name] / seconds[name] for name in blocks}
+
+
+def _env_figures(rates: dict[str, float], substeps: int, vector: int | None,
+                 processes: int | None) -> dict[str, Any]:  # fmt: skip
+    """The figures of :func:`measure_env` from the rates of :func:`_interleaved`."""
+    single, floor = rates["env"], rates["floor"]
+    figures = {
+        "env_steps_per_s": single,
+        "floor_env_steps_per_s": floor,
+        "floor_fraction": single / floor,
+        "substeps_per_env_step": substeps,
+        "control_rate_hz": 20.0,
+        "load_average_1min": os.getloadavg()[0],
+    }
+    if "vector" in rates:
+        figures |= {"vector_n": vector, "vector_env_steps_per_s": rates["vector"],
+                    "vector_floor_fraction": rates["vector"] / floor,
+                    "vector_speedup": rates["vector"] / single}  # fmt: skip
+    if "sb3_vector" in rates:
+        figures |= {"sb3_vector_env_steps_per_s": rates["sb3_vector"],
+                    "sb3_vector_speedup": rates["sb3_vector"] / single}  # fmt: skip
+    if "processes" in rates:
+        figures |= {"processes": processes, "processes_env_steps_per_s": rates["processes"],
+                    "processes_speedup": rates["processes"] / rates["sb3_vector"]}  # fmt: skip
+    return figures
 
 
 def _vec_step_s(make_env, action, steps: int) -> float:
@@ -122,12 +256,8 @@ def _vec_step_s(make_env, action, steps: int) -> float:
 
     vec = SubprocVecEnv([make_env] * 2)
     vec.reset()
-    actions = np.stack([action, action])
-    for _ in range(10):
-        vec.step(actions)
-    start = time.perf_counter()
-    for _ in range(steps):
-        vec.step(actions)
-    elapsed = time.perf_counter() - start
+    block = _batch_block(vec.step, np.stack([action, action]), 20)
+    block()  # warm-up
+    elapsed = _batch_block(vec.step, np.stack([action, action]), 2 * steps)()[1]
     vec.close()
     return elapsed / steps
