@@ -5,7 +5,12 @@ Kraige, Engineering Mechanics: Dynamics, appendix B). The products of inertia an
 payload adds are left out: the chassis body keeps principal axes along the vehicle frame (for
 500 kg at y = z = 0.5 m they are 125 kg m^2 against Ixx ~ 2000). Statics follow: the static
 wheel loads rise by m g in total, with the moments m g x and m g y about the vehicle axes
-(the lever rule)."""
+(the lever rule).
+
+The bounds are what the prototype runs at every allowed time step: 3 t (40% of its chassis)
+anywhere within 1.5 m of its CG along x, 0.75 m across, up to 2 m high. Beyond them (5 t at
+3 m forward, 1.5 m aside) the front wheel is driven through its jounce stop, whose progressive
+spring is then too stiff for a 12 ms step."""
 
 from __future__ import annotations
 
@@ -19,13 +24,13 @@ class Payload(Effect):
     id = "payload"
     description = "a mass (box) at a position on the chassis, folded into the chassis body"
     stage = "body"
-    sizes = (Size("mass_kg", 0.0, 0.0, 5000.0), Size("x_m", 0.0, -3.0, 3.0))
+    sizes = (Size("mass_kg", 0.0, 0.0, 3000.0), Size("x_m", 0.0, -1.5, 1.5))
 
     class Params(Section):
-        mass_kg: float = param(500.0, 0.0, 5000.0, "kg", "payload mass")
-        x_m: float = param(0.0, -3.0, 3.0, "m", "payload CG, vehicle frame x (forward)")
-        y_m: float = param(0.0, -1.5, 1.5, "m", "payload CG, vehicle frame y (left)")
-        z_m: float = param(0.5, -0.5, 2.5, "m", "payload CG, vehicle frame z (up)")
+        mass_kg: float = param(500.0, 0.0, 3000.0, "kg", "payload mass")
+        x_m: float = param(0.0, -1.5, 1.5, "m", "payload CG, vehicle frame x (forward)")
+        y_m: float = param(0.0, -0.75, 0.75, "m", "payload CG, vehicle frame y (left)")
+        z_m: float = param(0.5, -0.5, 2.0, "m", "payload CG, vehicle frame z (up)")
         length_m: float = param(1.0, 0.0, 5.0, "m", "box length (x), for its own inertia")
         width_m: float = param(1.0, 0.0, 3.0, "m", "box width (y)")
         height_m: float = param(0.5, 0.0, 2.0, "m", "box height (z)")
