@@ -4,13 +4,19 @@ Every value is checked where it enters (flags here, ``--param`` by each scenario
 ``--set`` and files by the configuration schema) before anything runs; a bad one exits with
 code 2 and a message naming the option and what is allowed, and writes nothing. A run whose
 state goes non-finite or unphysical exits with code 3 (``numerical failure``), writing nothing.
+A command that writes a folder writes it beside its place and moves it there when done
+(:func:`skidsteer_env.io.staged_folder`): interrupted (SIGINT, SIGTERM: exit 130, 143), it leaves
+no output folder. ``bench`` and ``sweep`` keep each finished run in their folder on purpose (a
+rerun resumes).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -396,7 +402,9 @@ def _scenario(args: argparse.Namespace) -> int:
     if args.terrain is not None:
         as_terrain(args.terrain)
     result = run_scenario(args.name, options)
-    out = write_result(result, args.out or f"runs/{args.name}")
+    out = Path(args.out or f"runs/{args.name}")
+    with staged_folder(out) as tmp:
+        write_result(result, tmp)
     _print_summary(result.summary, out)
     return 0
 
@@ -440,12 +448,13 @@ def _validate(args: argparse.Namespace) -> int:
     from skidsteer_env.validation.report import validate
 
     vehicle = load_vehicle(args.vehicle, args.overrides)  # a bad key stops before any run
-    if args.fit:
-        names = _fit_names(args.fit_params)
-        if names is None:
-            return 2
-        vehicle = _fit_skid_turn(vehicle, args.out, args.seed, names, args.ride_floor)
-    report = validate(args.out, vehicle, spread=args.spread)
+    names = _fit_names(args.fit_params) if args.fit else ()
+    if names is None:
+        return 2
+    with staged_folder(args.out) as tmp:
+        if args.fit:
+            vehicle = _fit_skid_turn(vehicle, tmp, args.seed, names, args.ride_floor)
+        report = validate(tmp, vehicle, spread=args.spread)
     if args.json:
         print(json.dumps(to_jsonable(report)))
         return 0
@@ -488,8 +497,8 @@ def _fit_skid_turn(vehicle, out: str, seed: int, names: tuple[str, ...], ride_fl
             bar.set_postfix(best=f"{best:.3g}", refresh=False)
 
         result = fit(vehicle, names, seed=seed, progress=progress, ride_floor_hz=ride_floor)
-    path = write_record(result, vehicle, Path(out) / "skid_calibration.json")
-    print(f"fitted: {path}")
+    write_record(result, vehicle, Path(out) / "skid_calibration.json")
+    print("fitted: the skid turn's parameters (skid_calibration.json)")
     return with_overrides(vehicle, overrides(vehicle, result["best"].values))
 
 
@@ -501,11 +510,15 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"== run: the navigator on perryman-a (first {DEMO_DISTANCE_M:.0f} m)")
     options = ScenarioOptions(command_line=_command_line())
     result = run_course("perryman-a", options, max_distance=DEMO_DISTANCE_M, progress=True)
-    _print_summary(result.summary, write_result(result, root / "perryman-a"))
+    with staged_folder(root / "perryman-a") as tmp:
+        write_result(result, tmp)
+    _print_summary(result.summary, root / "perryman-a")
     for name in SCENARIOS:
         print(f"== {name}")
         result = run_scenario(name, options)
-        _print_summary(result.summary, write_result(result, root / name))
+        with staged_folder(root / name) as tmp:
+            write_result(result, tmp)
+        _print_summary(result.summary, root / name)
     return 0
 
 
@@ -581,12 +594,14 @@ def _run(args: argparse.Namespace) -> int:
     if args.video:
         _check_video()
     result = run_course(args.course, options, args.speed, args.max_distance, progress=True)
-    out = write_result(result, args.out or f"runs/{Path(args.course).stem}")
-    _print_summary(result.summary, out)
-    if args.video:
-        from skidsteer_env.view.cameras import Camera
+    out = Path(args.out or f"runs/{Path(args.course).stem}")
+    with staged_folder(out) as tmp:
+        write_result(result, tmp)
+        if args.video:
+            from skidsteer_env.view.cameras import Camera
 
-        _make_video(out, out / "run.mp4", Camera(args.camera), 30.0, args.video_speed)
+            _make_video(tmp, tmp / "run.mp4", Camera(args.camera), 30.0, args.video_speed)
+    _print_summary(result.summary, out)
     return 0
 
 
@@ -762,7 +777,9 @@ def _replay(args: argparse.Namespace) -> int:
 
     test = load_test(args.measured)
     rep = replay(test, args.vehicle, args.overrides)
-    out = write_replay(Path(args.out), rep)
+    out = Path(args.out)
+    with staged_folder(out) as tmp:
+        write_replay(tmp, rep)
     print(f"replayed {test.name}: {len(rep.time)} samples, {rep.runtime_s:.2f} s; "
           f"model signals in {out}/signals.csv")  # fmt: skip
     if rep.unknown:
@@ -777,9 +794,12 @@ def _compare(args: argparse.Namespace) -> int:
     from skidsteer_env.measured.spec import load_test
 
     test = load_test(args.measured)
+    _require_measured([test], args)
     rep = replay(test, args.vehicle, args.overrides)
     result = compare(test, rep, iso=not args.no_iso)
-    out = write_comparison(Path(args.out), test, rep, result)
+    out = Path(args.out)
+    with staged_folder(out) as tmp:
+        write_comparison(tmp, test, rep, result)
     if args.json:
         from skidsteer_env.io import to_jsonable
 
@@ -807,8 +827,11 @@ def _discover(args: argparse.Namespace) -> int:
     candidates_of(effects)  # unknown ids stop here, before anything runs
     train = [load_test(m) for m in args.measured]
     hold = [load_test(m) for m in args.holdout]
+    _require_measured(train + hold, args)
     found = discover(train, hold, effects, args.vehicle, args.overrides, jobs=args.jobs)
-    out = write_discovery(Path(args.out), found)
+    out = Path(args.out)
+    with staged_folder(out) as tmp:
+        write_discovery(tmp, found)
     if args.json:
         print(json.dumps(to_jsonable(found.to_dict())))
         return 0
@@ -843,9 +866,10 @@ def _self_test(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    result = self_test(out, args.trials, args.seed, args.jobs, progress=show)
-    report = result.to_dict()
-    write_json(out / "self_test.json", report)
+    with staged_folder(out) as tmp:
+        result = self_test(tmp, args.trials, args.seed, args.jobs, progress=show)
+        report = result.to_dict()
+        write_json(tmp / "self_test.json", report)
     print(
         f"named right: {report['success_rate']:.0%}; median holdout shrink: "
         f"{report['holdout_shrink_median']}; report in {out}/self_test.json"
@@ -862,11 +886,14 @@ def _calibrate(args: argparse.Namespace) -> int:
     jobs = args.jobs or 2
     if jobs < 1:
         raise ConfigError("--jobs", "jobs", f"{jobs}", ">= 1")
+    _require_measured(tests, args)
     params = parse_parameters(
         ",".join(args.params), base_vehicle(tests[0], args.vehicle, args.overrides)
     )
     result = calibrate(tests, params, args.vehicle, args.overrides, jobs=jobs)
-    out = write_calibration(Path(args.out), result)
+    out = Path(args.out)
+    with staged_folder(out) as tmp:
+        write_calibration(tmp, result)
     if args.json:
         from skidsteer_env.io import to_jsonable
 
@@ -878,6 +905,32 @@ def _calibrate(args: argparse.Namespace) -> int:
         print(f"  gap {name}: {g['before']:.4g} -> {g['after']:.4g}")
     print(f"{result.evaluations} model evaluations, {result.runtime_s:.1f} s; results in {out}/")
     return 0
+
+
+def staged_folder(path: str | Path):
+    """:func:`skidsteer_env.io.staged_folder` (imported when a command writes)."""
+    from skidsteer_env.io import staged_folder as staged
+
+    return staged(path)
+
+
+def _require_measured(tests: list, args: argparse.Namespace) -> None:
+    """Refuse a test with nothing the model can be compared with (before anything runs): no
+    target and no measured channel the model records (its signals, from a vehicle built once
+    per vehicle the tests name)."""
+    from skidsteer_env.measured.replay import vehicle_for
+    from skidsteer_env.measured.spec import require_measured
+    from skidsteer_env.sim import Simulator
+
+    known: dict[str, set[str]] = {}
+    for test in tests:
+        require_measured(test)
+        cfg = vehicle_for(test, args.vehicle, args.overrides)
+        key = cfg.model_dump_json()
+        if key not in known:
+            with Simulator(cfg) as sim:
+                known[key] = set(sim.signal_names())
+        require_measured(test, known[key])
 
 
 def _sweep(args: argparse.Namespace) -> int:
@@ -906,6 +959,32 @@ COMMANDS = {
 }
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM (or another signal) turned into an interrupt, so every ``finally`` runs."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _raise_interrupted(signum: int, frame: Any) -> None:
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM raises :class:`Interrupted` while the command runs (the main thread only)."""
+    try:
+        old = signal.signal(signal.SIGTERM, _raise_interrupted)
+    except ValueError:  # not the main thread: leave the handler alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``skidsteer`` console script: 0 on success, 2 on bad input, 3 on a
     numerical failure (each with a message on stderr and nothing written)."""
@@ -916,7 +995,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # argparse: --help (0) or a bad flag (2, message printed)
         return int(exc.code or 0)
     try:
-        return COMMANDS[args.command](args)
+        with _terminate_as_interrupt():
+            return COMMANDS[args.command](args)
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"interrupted ({signal.Signals(signum).name}): no output written", file=sys.stderr)
+        return 128 + int(signum)
     except NumericalFailure as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_NUMERICAL_FAILURE

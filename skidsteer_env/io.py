@@ -1,7 +1,10 @@
 """Result files: atomic JSON, CSV and PNG writers, and where the bundled assets live.
 
 Every writer goes through a temporary file in the same folder and an ``os.replace``, so an
-interrupted run never leaves a half-written result behind.
+interrupted run never leaves a half-written result behind. A command that writes a folder of
+results writes it into a temporary folder beside it (:func:`staged_folder`, named
+``.NAME.partial-*``) and moves it into place at the end, so an interrupted command leaves no
+output folder that looks complete.
 """
 
 from __future__ import annotations
@@ -10,6 +13,8 @@ import contextlib
 import json
 import math
 import os
+import shutil
+import signal
 import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -52,6 +57,52 @@ def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def staged_folder(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a new temporary folder beside ``path``; when the block succeeds its entries are
+    moved into ``path`` (the folder itself renamed when ``path`` does not exist or is empty;
+    else entry by entry, replacing files of the same name, with SIGINT and SIGTERM held off
+    until every entry is in place). On any exception, KeyboardInterrupt included, the
+    temporary folder is removed and ``path`` is left as it was."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
+    try:
+        os.chmod(tmp, 0o777 & ~_UMASK)
+        yield tmp
+        _move_into(tmp, target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _move_into(tmp: Path, target: Path) -> None:
+    held = {signal.SIGINT, signal.SIGTERM}
+    mask = getattr(signal, "pthread_sigmask", None)  # POSIX
+    old = mask(signal.SIG_BLOCK, held) if mask else None
+    try:
+        if target.is_dir() and not any(target.iterdir()):
+            target.rmdir()
+        if not target.exists():
+            os.rename(tmp, target)
+            return
+        _merge(tmp, target)
+    finally:
+        if mask:
+            mask(signal.SIG_SETMASK, old)
+
+
+def _merge(source: Path, target: Path) -> None:
+    """Move every entry of ``source`` into the existing folder ``target``."""
+    for entry in source.iterdir():
+        dest = target / entry.name
+        if entry.is_dir() and dest.is_dir():
+            _merge(entry, dest)
+        else:
+            if dest.is_dir():
+                shutil.rmtree(dest)
+            os.replace(entry, dest)
 
 
 def _jsonable(value: Any) -> Any:

@@ -213,7 +213,7 @@ def test_parameters_must_exist_and_have_bounds(prototype):
     with pytest.raises(ConfigError, match="LO:HI"):
         parse_parameters("chassis.mass=9000", prototype)
     p = parse_parameters("effects.payload.mass_kg,chassis.mass=7000:8000", prototype)
-    assert (p[0].lo, p[0].hi) == (0.0, 5000.0) and p[1].hi == 8000.0
+    assert (p[0].lo, p[0].hi) == (0.0, 3000.0) and p[1].hi == 8000.0
 
 
 HIDDEN = {"effects.payload.mass_kg": 700.0, "effects.rolling_resistance.coefficient": 0.02}

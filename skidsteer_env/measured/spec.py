@@ -31,13 +31,18 @@ with the wheel-speed loops for that long before time 0 and ``drop_m`` lifts the 
 it (a drop test). Target statistics over their window: ``mean``, ``mean_abs``, ``max_abs``,
 ``min``, ``max``, ``change`` (last minus first), ``final``.
 
-``signals.csv``: ``time_s`` first (seconds, increasing, any spacing), then any command columns
-(:mod:`skidsteer_env.measured.commands`) and any measured channels named as the simulator records
-them (``yaw_deg``, ``motor_LM_torque_nm``, ``battery_current_a``, ...). Empty cells and NaN are
-missing samples; columns the model does not know are listed in the reports and ignored.
+``signals.csv``: ``time_s`` first (seconds from 0 to :data:`MAX_TIME_S`, strictly increasing,
+any spacing), then any command columns (:mod:`skidsteer_env.measured.commands`) and any measured
+channels named as the simulator records them (``yaw_deg``, ``motor_LM_torque_nm``,
+``battery_current_a``, ...). Empty cells and NaN are missing samples; columns the model does not
+know are listed in the reports and ignored.
 
-Everything is checked before anything runs; a problem names the file, the line or key, and what
-is allowed.
+Everything is checked before anything runs; a problem names the file, the line and column (or
+the key), and what is allowed. Commands must lie within :data:`COMMAND_LIMITS`, about ten times
+what the prototype can do (a saturated request passes and the drive clips it; a value in the
+wrong unit or a logger's overflow does not), every other value within +-:data:`MAX_ABS_VALUE`.
+A test compared with the model (compare, calibrate, discover) needs a measured channel or a
+target (:func:`require_measured`).
 """
 
 from __future__ import annotations
@@ -59,7 +64,48 @@ from skidsteer_env.measured.commands import BRAKE, COMMAND_CHANNELS, KINDS
 TEST_FILE = "test.yaml"
 SIGNALS_FILE = "signals.csv"
 STATS = ("mean", "mean_abs", "max_abs", "min", "max", "change", "final")
+MAX_TIME_S = 3600.0  # the longest test (as duration_s)
+MAX_ABS_VALUE = 1e12  # beyond any signal of a vehicle (its largest, energies in J, stay < 1e10)
+_TORQUE, _WHEEL, _MOTOR = 1e5, 500.0, 1e4  # N m, rad/s, rad/s
+# (lo, hi, unit) per command: ~10x the prototype's 9700 N m wheel torque, 50 rad/s wheel and
+# 1000 rad/s motor speed at its 25 m/s top speed, and 12000 N m brake
+COMMAND_LIMITS: dict[str, tuple[float, float, str]] = {
+    **{n: (-_TORQUE, _TORQUE, "N m") for n in (*KINDS["side_torque"], *KINDS["wheel_torque"])},
+    **{n: (-_WHEEL, _WHEEL, "rad/s") for n in KINDS["side_speed"]},
+    **{n: (-_MOTOR, _MOTOR, "rad/s") for n in KINDS["motor_speed"]},
+    BRAKE: (0.0, _TORQUE, "N m"),
+}
 Kind = Literal["side_speed", "motor_speed", "side_torque", "wheel_torque"]
+
+
+def command_problem(name: str, value: float) -> str | None:
+    """Why ``value`` cannot be command ``name`` (None if it can): not finite or outside
+    :data:`COMMAND_LIMITS`."""
+    lo, hi, unit = COMMAND_LIMITS[name]
+    if not math.isfinite(value):
+        return f"{value} is not a finite {unit}"
+    if not lo <= value <= hi:
+        return f"{value:g} {unit} is outside the physical range"
+    return None
+
+
+def _command_range(name: str) -> str:
+    lo, hi, unit = COMMAND_LIMITS[name]
+    return f"{lo:g} to {hi:g} {unit}"
+
+
+def _check_command_entry(name: str, given: float | list[tuple[float, float]]) -> None:
+    """A ``commands`` constant, or its [[t, v], ...] points (times from 0, increasing)."""
+    points = given if isinstance(given, list) else [(0.0, given)]
+    last = -math.inf
+    for k, (t, v) in enumerate(points):
+        key = f"commands.{name}" + (f".{k}" if isinstance(given, list) else "")
+        if isinstance(given, list) and not (0.0 <= t <= MAX_TIME_S and t > last):
+            raise KeyedValueError(key, f"time {t} s", f"increasing, 0 to {MAX_TIME_S:g} s")
+        last = t
+        problem = command_problem(name, v)
+        if problem is not None:
+            raise KeyedValueError(key, problem, _command_range(name))
 
 
 class InputSegment(Section):
@@ -130,11 +176,12 @@ class MeasuredTestSpec(Section):
     def _consistent(self) -> MeasuredTestSpec:
         if self.terrain is not None and self.course is not None:
             raise KeyedValueError("course", "a test is on a terrain or on a course", "one of")
-        for name in self.commands:
+        for name, given in self.commands.items():
             if name not in COMMAND_CHANNELS:
                 raise KeyedValueError(
                     f"commands.{name}", "not a command channel", ", ".join(COMMAND_CHANNELS)
                 )
+            _check_command_entry(name, given)
         for name, w in self.weights.items():
             if not (math.isfinite(w) and w >= 0.0):
                 raise KeyedValueError(f"weights.{name}", "must be a finite weight", ">= 0")
@@ -213,10 +260,18 @@ def load_test(folder: str | os.PathLike) -> MeasuredTest:
     if csv_path.exists():
         columns = read_signals(csv_path)
     test = MeasuredTest(spec, folder, columns)
+    _check_vehicle(test, path)
     _check_ground(test, path)
     _check_inputs(test, path)
     _check_windows(test, path)
     return test
+
+
+def _check_vehicle(test: MeasuredTest, path: Path) -> None:
+    """A vehicle given as a YAML path exists."""
+    ref = test.vehicle_ref()
+    if ref.endswith((".yaml", ".yml")) and not Path(ref).is_file():
+        raise ConfigError(str(path), "vehicle", f"no file {ref}", "a vehicle name or YAML file")
 
 
 def _check_ground(test: MeasuredTest, path: Path) -> None:
@@ -243,17 +298,12 @@ def _check_ground(test: MeasuredTest, path: Path) -> None:
 
 def read_signals(path: Path) -> dict[str, np.ndarray]:
     """Columns of a signals CSV; empty cells and NaN are missing samples. The first column must
-    be ``time_s``, finite and increasing; any other bad cell is named by line and column."""
+    be ``time_s``; every bad cell is named by line and column (module docstring)."""
     with path.open(newline="") as f:
         rows = list(csv.reader(f))
     if not rows:
         raise ConfigError(str(path), "line 1", "empty file", "a header line, time_s first")
-    header = [h.strip() for h in rows[0]]
-    if not header or header[0] != "time_s":
-        raise ConfigError(str(path), "line 1", f"first column is {header[:1]}", "time_s first")
-    if len(set(header)) != len(header):
-        dup = sorted({h for h in header if header.count(h) > 1})
-        raise ConfigError(str(path), "line 1", f"repeated columns {dup}", "each name once")
+    header = _header(path, rows[0])
     data = np.full((len(rows) - 1, len(header)), np.nan)
     for i, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):
@@ -270,26 +320,63 @@ def read_signals(path: Path) -> dict[str, np.ndarray]:
                 raise ConfigError(str(path), where, problem, "a number or empty") from None
     if not len(data):
         raise ConfigError(str(path), "line 2", "no samples", "at least one row")
-    t = data[:, 0]
+    _check_time(path, data[:, 0])
+    for j, name in enumerate(header[1:], start=1):
+        _check_values(path, name, data[:, j])
+    return {name: data[:, j] for j, name in enumerate(header)}
+
+
+def _header(path: Path, cells: list[str]) -> list[str]:
+    """The column names: ``time_s`` first, each named, each once."""
+    header = [h.strip() for h in cells]
+    if not header or header[0] != "time_s":
+        raise ConfigError(str(path), "line 1", f"first column is {header[:1]}", "time_s first")
+    unnamed = [j + 1 for j, h in enumerate(header) if not h]
+    if unnamed:
+        raise ConfigError(str(path), "line 1", f"column {unnamed[0]} has no name", "a name")
+    if len(set(header)) != len(header):
+        dup = sorted({h for h in header if header.count(h) > 1})
+        raise ConfigError(str(path), "line 1", f"repeated columns {dup}", "each name once")
+    return header
+
+
+def _check_time(path: Path, t: np.ndarray) -> None:
+    """``time_s``: present in every row, finite, from 0 to MAX_TIME_S, strictly increasing."""
+    allowed = f"0 to {MAX_TIME_S:g} s, increasing"
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
-        raise ConfigError(str(path), f"line {bad[0] + 2}", "time_s is missing", "a time, s")
+        raise ConfigError(
+            str(path), f"line {bad[0] + 2}, column time_s", "time is missing", allowed
+        )
+    out = np.flatnonzero((t < 0.0) | (t > MAX_TIME_S))
+    if out.size:
+        k = out[0]
+        raise ConfigError(str(path), f"line {k + 2}, column time_s", f"time {t[k]:g} s", allowed)
     back = np.flatnonzero(np.diff(t) <= 0.0)
     if back.size:
-        i = back[0] + 3
+        k = back[0] + 1
         raise ConfigError(
-            str(path), f"line {i}", f"time_s {t[back[0] + 1]} does not increase", f"> {t[back[0]]}"
-        )
-    for j, name in enumerate(header[1:], start=1):
-        inf = np.flatnonzero(np.isinf(data[:, j]))
-        if inf.size:
-            raise ConfigError(
-                str(path),
-                f"line {inf[0] + 2}, column {name}",
-                "infinite value",
-                "a finite number or empty",
-            )
-    return {name: data[:, j] for j, name in enumerate(header)}
+            str(path), f"line {k + 2}, column time_s", f"time {t[k]} s does not increase",
+            f"> {t[k - 1]} s",
+        )  # fmt: skip
+
+
+def _check_values(path: Path, name: str, v: np.ndarray) -> None:
+    """A column's samples: commands within COMMAND_LIMITS, others within MAX_ABS_VALUE."""
+    if name in COMMAND_LIMITS:
+        for k in np.flatnonzero(~np.isnan(v)):
+            problem = command_problem(name, float(v[k]))
+            if problem is not None:
+                where = f"line {k + 2}, column {name}"
+                raise ConfigError(str(path), where, problem, _command_range(name))
+        return
+    bad = np.flatnonzero(~(np.abs(v) <= MAX_ABS_VALUE) & ~np.isnan(v))
+    if bad.size:
+        k = bad[0]
+        raise ConfigError(
+            str(path), f"line {k + 2}, column {name}", f"{v[k]:g} is not a physical value",
+            f"a finite number within +-{MAX_ABS_VALUE:g}, or empty",
+        )  # fmt: skip
 
 
 def _check_inputs(test: MeasuredTest, path: Path) -> None:
@@ -299,14 +386,21 @@ def _check_inputs(test: MeasuredTest, path: Path) -> None:
         for name in KINDS[seg.kind]:
             sampled = name in test.columns and np.isfinite(test.columns[name]).any()
             if not sampled and name not in spec.commands:
-                raise ConfigError(
-                    str(path),
-                    "inputs",
-                    f"{seg.kind} needs {name}, which is "
-                    f"neither a column of {SIGNALS_FILE} nor in commands",
-                    ", ".join(KINDS[seg.kind]),
+                where = (
+                    f"a column of {SIGNALS_FILE} without a sample, and not in commands"
+                    if name in test.columns
+                    else f"neither a column of {SIGNALS_FILE} nor in commands"
                 )
+                raise ConfigError(
+                    str(path), "inputs", f"{seg.kind} needs {name}, which is {where}",
+                    ", ".join(KINDS[seg.kind]),
+                )  # fmt: skip
     if test.duration <= 0.0:
+        if test.has_signals:
+            raise ConfigError(
+                str(test.folder / SIGNALS_FILE), "column time_s",
+                "a single sample, at 0 s: no duration", "samples over time, or duration_s",
+            )  # fmt: skip
         raise ConfigError(str(path), "duration_s", "unknown without signals.csv", "> 0 s")
     if spec.time_step_s is not None and test.duration / spec.time_step_s > 5e6:
         raise ConfigError(str(path), "duration_s", "too many steps", "<= 5e6 steps")
@@ -353,3 +447,25 @@ def command_samples(test: MeasuredTest, name: str) -> tuple[np.ndarray, np.ndarr
         pts = np.asarray(given, dtype=float)
         return pts[:, 0], pts[:, 1]
     return np.zeros(1), np.full(1, float(given))
+
+
+def require_measured(test: MeasuredTest, known: set[str] | None = None) -> None:
+    """Refuse, for a comparison with the model, a test with nothing measured: no target and no
+    column beyond ``time_s`` and the commands with a sample (of a channel in ``known``, the
+    signals the model records, when given)."""
+    if test.spec.targets:
+        return
+    measured = [c for c in test.channels() if np.isfinite(test.columns[c]).any()]
+    usable = [c for c in measured if known is None or c in known]
+    if usable:
+        return
+    source = test.folder / (SIGNALS_FILE if test.has_signals else TEST_FILE)
+    problem = "no measured channel: only time_s and commands"
+    if measured:
+        problem = f"no channel the model records (columns {', '.join(measured)})"
+    elif not test.has_signals:
+        problem = f"no {SIGNALS_FILE} and no targets: nothing measured"
+    raise ConfigError(
+        str(source), "columns", problem,
+        "a measured channel named as the model records it (e.g. vx_m_s, yaw_deg), or targets",
+    )  # fmt: skip
