@@ -6,6 +6,7 @@ so a user may set any value inside them."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from skidsteer_env.config import SimConfig
@@ -69,3 +70,31 @@ def test_the_corner_sets_cover_each_bound():
     assert sets["mid"] == {"a": 1, "b": 15}
     assert sets["a=lo"] == {"a": 0, "b": 15} and sets["b=hi"] == {"a": 1, "b": 20}
     assert sets["all-hi"] == {"a": 2, "b": 20} and len(sets) == 7
+
+
+def _flip_fraction(rates: np.ndarray) -> float:
+    """Fraction of steps whose velocity increment changes sign from the step before (1: a
+    period-2 chatter, a smooth motion: near 0)."""
+    d = np.diff(rates, axis=0)
+    return float(np.mean(np.sign(d[1:]) != np.sign(d[:-1])))
+
+
+STIFF_FRICTION = {
+    "suspension_friction": {"force_n": 10000.0},
+    "drive_friction": {"coulomb_nm": 1000.0, "viscous_nm_s": 500.0},
+}
+
+
+@pytest.mark.parametrize("time_step", STEPS, ids=lambda h: f"{h * 1000:g}ms")
+@pytest.mark.parametrize("effect", sorted(STIFF_FRICTION))
+def test_coulomb_friction_at_its_bound_sticks_without_chatter(effect, time_step):
+    ov = {f"effects.{effect}.{k}": v for k, v in STIFF_FRICTION[effect].items()}
+    with Simulator("prototype", SimConfig(time_step=time_step), overrides=ov) as sim:
+        sim.reset()
+        sim.settle(0.5, brake_torque=0.0)
+        arm, spin = [], []
+        for _ in range(int(0.6 / time_step)):
+            sim.advance()
+            arm.append(sim.state.arm_rate.copy())
+            spin.append(sim.state.wheel_speed.copy())
+    assert _flip_fraction(np.array(arm)) < 0.5 and _flip_fraction(np.array(spin)) < 0.5
