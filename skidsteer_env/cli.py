@@ -812,12 +812,8 @@ def _discover(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(to_jsonable(found.to_dict())))
         return 0
-    print(f"named: {found.named_effect} {found.parameters or ''}")
-    if found.confounded_with:
-        print(
-            f"  confounded with {', '.join(found.confounded_with)}; separating maneuver: "
-            f"{found.separating_maneuver}"
-        )
+    for line in found.summary():
+        print(line)
     for kind, g in found.gap.items():
         if g is not None:
             print(
@@ -836,19 +832,17 @@ def _self_test(args: argparse.Namespace) -> int:
         raise ConfigError("--trials", "trials", f"{args.trials}", ">= 1")
     out = Path(args.out)
 
-    def show(t) -> None:
-        mark = "ok" if t.named == t.hidden else "MISS"
-        print(
-            f"  {mark:4s} hidden {t.hidden:20s} named {t.named:20s} {t.runtime_s:5.0f} s",
-            flush=True,
-        )
+    def show(t, write) -> None:
+        write(f"  {t.line()}")
 
-    result = self_test(out, args.trials, args.seed, args.jobs, progress=show)
+    result = self_test(out, args.trials, args.seed, args.jobs, progress=show, bar=True)
     report = result.to_dict()
     write_json(out / "self_test.json", report)
+    shrink = report["holdout_shrink_median"]
     print(
-        f"named right: {report['success_rate']:.0%}; median holdout shrink: "
-        f"{report['holdout_shrink_median']}; report in {out}/self_test.json"
+        f"named right: {report['success_rate']:.0%}; right or in a confusion set of at most 3: "
+        f"{report['right_or_in_small_confusion_set']:.0%}; median holdout shrink: "
+        f"{'-' if shrink is None else f'{shrink:.0%}'}; report in {out}/self_test.json"
     )
     return 0
 

@@ -90,7 +90,7 @@ def test_a_hidden_payload_is_named_sized_added_and_the_holdout_gap_shrinks(tmp_p
 def test_a_clean_run_names_none_and_adds_nothing(tmp_path):
     train = load_test(make_test(tmp_path / "accel", ACCEL, {}, 3, **NOISY))
     found = discover([train], effects=["payload", "rolling_resistance", "aero_drag"], jobs=2)
-    assert found.named_effect == "none"
+    assert found.named_effect == "none" and found.verdict == "none"
     assert found.parameters == {} and found.confounded_with == [] and found.vehicle is None
     assert found.gap["train"]["after"] == found.gap["train"]["before"]
 
@@ -123,12 +123,14 @@ def test_a_cruise_confounds_drag_with_rolling_resistance_and_the_proposed_maneuv
     assert found.named_effect in pair
     assert found.confounded_with == [e for e in pair if e != found.named_effect]
     assert found.separating_maneuver is not None
-    maneuver = next(m for m in MANEUVERS if m[0] == found.separating_maneuver
-                    and m[1] == found.separating_terrain)  # fmt: skip
+    assert found.verdict == "confused" and found.confusion_set[0] == found.named_effect
+    assert found.separating_difference and found.advice  # per channel; a drag vs a resistance
+    maneuver = (found.separating_maneuver, found.separating_terrain, found.separating_params)
+    assert maneuver in MANEUVERS
     extra = load_test(make_test(tmp_path / "separating", maneuver, hidden, 4, **CLEAN))
     resolved = discover([cruise, extra], effects=pair, jobs=2)
     assert resolved.named_effect == "rolling_resistance"
-    assert resolved.confounded_with == []
+    assert resolved.confounded_with == [] and resolved.verdict == "named"
     fitted = resolved.parameters["effects.rolling_resistance.coefficient"]
     assert fitted == pytest.approx(0.01, rel=0.1)
     assert np.isfinite(resolved.gap["train"]["after"])

@@ -16,45 +16,57 @@ Given measured tests (training, and optionally holdout) and a library of candida
    linearised chi2, and any within a factor two of the best) with the full model: bounded
    nonlinear least squares (:func:`.calibrate.fit`) from the better of the two starts, keeping
    the grid point should the fit end worse than it.
-4. **Select** by the Bayesian information criterion on the refined fits, with the residuals
-   in units of each channel's measured noise (:mod:`.noise`; targets in their sigma) and the
-   sample count replaced by the effective number of independent samples of the model's
-   residuals as they are (lag-1 autocorrelation, :func:`.noise.effective_samples`):
+4. **Score** the refined fits by the Bayesian information criterion of a least-squares fit
+   whose residual variance is not known but estimated from the fit itself (Gaussian profile
+   likelihood), the residuals in units of each channel's measured noise (:mod:`.noise`; that
+   only weighs the channels against each other) and the sample count replaced by the effective
+   number of independent samples of the model's residuals as they are (lag-1 autocorrelation,
+   :func:`.noise.effective_samples`):
 
-       BIC = chi2 n_eff / n + k ln(n_eff)
+       BIC = n_eff ln(chi2 / n) + k ln(n_eff)
 
-   ``none`` (k = 0) is a candidate too. BIC rather than AIC because naming an effect is a
-   choice among a few structures, where BIC is consistent (it picks the true one as data grow)
-   and AIC tends to prefer the larger model (Burnham and Anderson 2002; Mangan et al., Proc.
-   R. Soc. A 473 (2017) 20170009 rank sparse models by both). Scaling chi2 by n_eff / n counts
-   a smooth residual of n samples as the n_eff independent ones it is worth: an effect must
-   explain structure, not noise. The best candidate is named only when its BIC is below that of
-   ``none`` by more than 10 ("very strong" evidence, Kass and Raftery, JASA 90 (1995) 773), and
-   when the gap is above the measurement's noise floor at all.
-5. **Confounded** candidates: those whose BIC is within 6 of the best ("strong" evidence not
-   reached), or whose signatures are nearly collinear with the best's on these tests: the part
-   of a candidate's linearised change (signature times fitted size, in noise units) that the
-   best's cannot reproduce at any size is worth less than 6 of chi2 (scaled as the BIC is). A
-   plain cosine of the signatures would call two resistances collinear at 0.995 whatever the
-   noise; what matters is whether the rest stands above the noise. For them, the **separating
-   maneuver** is the one of the scenario library (:data:`MANEUVERS`) where their predictions,
-   each at its fitted size, differ most (the gap between the two predicted runs over their
-   channels' spread).
-6. **Add it**: the vehicle with the named effect at its fitted size; the gap before and after
-   on the training and holdout tests.
+   ``none`` (k = 0) is a candidate too. The variance estimated from the residual (rather than
+   taken as the noise's) calibrates the evidence against the residual's own size: where the
+   model as it is already misses the data by more than the noise (a clean twin above its noise
+   floor, from an initial-state or settle mismatch), an effect must remove a share of that
+   misfit, not a few noise variances of it, to count. BIC rather than AIC because naming an
+   effect is a choice among a few structures, where BIC is consistent (Burnham and Anderson
+   2002, ch. 6; Mangan et al., Proc. R. Soc. A 473 (2017) 20170009).
+5. **Judge** each candidate (:func:`judge`). It is *eligible* when (a) its BIC is below that of
+   ``none`` by more than :data:`NAME_EVIDENCE` = 10 ("very strong", Kass and Raftery, JASA 90
+   (1995) 773); (b) its size is significantly nonzero: the Wald statistic of its change from
+   the null, with the covariance of the fit (Jacobian at the fit, residual variance inflated by
+   n / n_eff), exceeds the chi-square quantile of k degrees of freedom at 0.9973 (three sigma);
+   (c) with holdout tests, it shrinks the holdout: its holdout gain, n_eff ln(chi2 before /
+   chi2 after) on the holdout tests with the training fit (nothing refitted), exceeds
+   :data:`HOLDOUT_EVIDENCE` = 6 ("strong"). A candidate that makes the holdout worse is
+   *rejected*, and the report says so. The candidates are ranked by BIC minus holdout gain
+   (the holdout as more data, no parameter fitted to it).
+6. **Confusion set**: the eligible candidates whose score is within :data:`CONFUSION_MARGIN` =
+   6 of the best's (strong evidence not reached), and those whose signatures are nearly
+   collinear with the best's on the training tests (the part of a candidate's linearised change
+   that the best's cannot reproduce at any size is worth less than 6 of chi2, scaled by
+   n_eff / chi2_0 as the BIC is) unless the holdout gain tells them apart by 6. One member is
+   named; more are reported together, best first, with the **separating maneuver**: the one of
+   the scenario library (:data:`MANEUVERS`) where their predictions, each at its fitted size,
+   differ most (:mod:`.separate`), its predicted difference per channel, and the maneuvers that
+   physics says tell their kinds of dependence apart (:func:`.separate.advice`).
+7. **Add it**: the vehicle with the named (or best-ranked) effect at its fitted size; the gap
+   before and after on the training and holdout tests. With no holdout the name is *untested*.
 """
 
 from __future__ import annotations
 
 import math
 import time as clock
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from scipy.optimize import lsq_linear
+from scipy.stats import chi2 as chi2_dist
 
 from skidsteer_env.config import VehicleConfig, with_overrides
 from skidsteer_env.effects import Effect, library
@@ -67,6 +79,7 @@ from skidsteer_env.measured.calibrate import (
     fit,
 )
 from skidsteer_env.measured.compare import Comparison, compare
+from skidsteer_env.measured.noise import effective_samples
 from skidsteer_env.measured.replay import replay, vehicle_for
 from skidsteer_env.measured.spec import MeasuredTest
 
@@ -76,17 +89,21 @@ SCREEN_STEPS = (0.125, 0.5)
 REFINE_BEST = 3
 REFINE_WITHIN = 2.0  # also refine candidates predicting at most this times the best residual
 REFINE_XTOL = 1e-4  # sizes to 1e-4 of their range: enough to name and add an effect
-NAME_EVIDENCE = 10.0  # BIC below "none" by more than this to name an effect (Kass-Raftery)
-CONFOUNDED_EVIDENCE = 6.0  # BIC within this of the best: not strongly worse
+NAME_EVIDENCE = 10.0  # BIC below "none" by more than this ("very strong", Kass-Raftery)
+CONFUSION_MARGIN = 6.0  # scores within this of the best: "strong" evidence not reached
+HOLDOUT_EVIDENCE = 6.0  # holdout gain (2 ln of the likelihood ratio) to confirm a name
+SIZE_CONFIDENCE = 0.9973  # Wald test of the size against the null: three sigma
 NOISE_MARGIN = 1.1  # a gap at most this times the noise floor has nothing left to explain
 MANEUVERS: tuple[tuple[str, str | None, dict[str, Any]], ...] = (
     ("accel", None, {"speed": 12.0, "duration": 20.0}),
     ("brake", None, {"speed": 12.0}),
+    ("brake", None, {"speed": 12.0, "brake": 0.01, "duration": 15.0}),  # a coast-down
     ("skid-turn", None, {"duration": 6.0}),
     ("settle", None, {}),
     ("accel", "sandy-loam", {"speed": 8.0, "duration": 20.0}),
     ("lane-change", None, {"speed": 15.0}),
 )  # fmt: skip
+Progress = Callable[[str], None]
 
 
 @dataclass
@@ -104,25 +121,40 @@ class Candidate:
     r_grid: np.ndarray | None = None
     u: np.ndarray | None = None  # refined fit
     residual: np.ndarray | None = None
-    bic: float = math.inf
+    jac: np.ndarray | None = None  # d(residual in noise units)/du at the fit
+    r_linear: np.ndarray | None = None  # the residual the linearised size predicts
+    se_u: np.ndarray | None = None  # standard errors of the units at the fit
     refined: bool = False
+    chi2: float = math.inf
+    bic: float = math.inf
+    wald: float = 0.0  # Wald statistic of the size against the null
+    holdout_gain: float | None = None
+    status: str = "not refined"  # named, confused, rejected, weak, not refined
+    reason: str = ""
 
     @property
     def size(self) -> dict[str, float]:
         u = self.u if self.u is not None else self.u_linear
         return {} if u is None else changes_of(self.params, u)
 
-    def row(self, selected: str, confounded: list[str], gap: float | None) -> dict[str, Any]:
+    @property
+    def score(self) -> float:
+        """BIC less the holdout gain: the rank of a candidate (lower is better)."""
+        return self.bic - (self.holdout_gain or 0.0)
+
+    def row(self, gap: float | None, stderr: dict[str, float], selected: bool) -> dict[str, Any]:
         return {
             "effect": self.effect,
             "parameters": self.size,
+            "stderr": {k: (v if math.isfinite(v) else None) for k, v in stderr.items()},
             "score": self.bic if math.isfinite(self.bic) else None,
+            "wald": self.wald,
+            "holdout_gain": self.holdout_gain,
             "refined": self.refined,
+            "status": self.status,
+            "reason": self.reason,
             "train_gap_after": gap,
-            "selected": self.effect == selected,
-            "confounded_with": [c for c in confounded if c != self.effect]
-            if self.effect in confounded
-            else [],  # fmt: skip
+            "selected": selected,
         }
 
 
@@ -150,7 +182,10 @@ def candidates_of(effect_ids: Iterable[str] | None) -> list[Candidate]:
 
 @dataclass
 class Discovery:
-    """What discover found (the fields of ``report.json``)."""
+    """What discover found (the fields of ``report.json``). ``verdict`` is one of ``named``
+    (one candidate stands), ``confused`` (``confusion_set`` holds the candidates the tests
+    cannot tell apart, best first; ``named_effect`` is the first), ``none``; ``holdout`` says
+    whether a holdout confirmed the name (``confirmed``) or there was none (``untested``)."""
 
     named_effect: str
     parameters: dict[str, float]
@@ -162,18 +197,39 @@ class Discovery:
     noise_floor: dict[str, float | None]
     runtime_s: float
     vehicle: VehicleConfig | None = None
-    criterion: str = "BIC with chi2 in noise units, scaled to the effective sample count"
+    criterion: str = (
+        "BIC = n_eff ln(chi2/n) + k ln n_eff (chi2 in noise units, n_eff effective samples); "
+        f"named when {NAME_EVIDENCE:g} below none, its size nonzero at {SIZE_CONFIDENCE:.2%} "
+        f"(Wald) and, with a holdout, the holdout gain above {HOLDOUT_EVIDENCE:g}; a "
+        f"confusion set holds the candidates within {CONFUSION_MARGIN:g} of the best's score"
+    )
+    verdict: str = "none"
+    holdout: str = "untested"
+    confusion_set: list[str] = field(default_factory=list)
+    rejected: dict[str, str] = field(default_factory=dict)
+    separating_params: dict[str, Any] = field(default_factory=dict)
+    separating_difference: dict[str, float] = field(default_factory=dict)
+    maneuver_gaps: dict[str, float] = field(default_factory=dict)
+    advice: list[str] = field(default_factory=list)
     comparisons: dict[str, dict[str, Comparison]] = field(default_factory=dict)
     tests: dict[str, list[MeasuredTest]] = field(default_factory=dict)
     evaluations: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return {
+            "verdict": self.verdict,
             "named_effect": self.named_effect,
             "parameters": self.parameters,
+            "holdout": self.holdout,
+            "confusion_set": self.confusion_set,
             "confounded_with": self.confounded_with,
+            "rejected": self.rejected,
             "separating_maneuver": self.separating_maneuver,
             "separating_terrain": self.separating_terrain,
+            "separating_params": self.separating_params,
+            "separating_difference": self.separating_difference,
+            "maneuver_gaps": self.maneuver_gaps,
+            "advice": self.advice,
             "candidates": self.candidates,
             "gap": self.gap,
             "noise_floor": self.noise_floor,
@@ -182,6 +238,33 @@ class Discovery:
             "evaluations": self.evaluations,
             "tests": {k: [t.name for t in v] for k, v in self.tests.items()},
         }
+
+    def summary(self) -> list[str]:
+        """What was found, in a few lines for a person (the CLI prints them)."""
+        lines = []
+        if self.verdict == "named":
+            tested = ("confirmed by the holdout" if self.holdout == "confirmed"
+                      else "untested: no holdout given")  # fmt: skip
+            lines.append(f"named: {self.named_effect} {_sizes(self.parameters)} ({tested})")
+        elif self.verdict == "confused":
+            lines.append(f"cannot tell apart: {', '.join(self.confusion_set)} (scores within "
+                         f"{CONFUSION_MARGIN:g}); best {self.named_effect} "
+                         f"{_sizes(self.parameters)}")  # fmt: skip
+            if self.separating_maneuver:
+                m = (self.separating_maneuver, self.separating_terrain, self.separating_params)
+                top = sorted(self.separating_difference.items(), key=lambda kv: -kv[1])[:4]
+                lines.append(f"  run {maneuver_label(m)} to separate them; "
+                             "predicted difference (RMS over spread): "
+                             + ", ".join(f"{k} {v:.3g}" for k, v in top))  # fmt: skip
+        else:
+            lines.append("no effect: none of the candidates explains the data")
+        lines += [f"  rejected {e}: {why}" for e, why in self.rejected.items()]
+        lines += [f"  {a}" for a in self.advice]
+        return lines
+
+
+def _sizes(params: Mapping[str, float]) -> str:
+    return ", ".join(f"{k.split('.')[-1]} {v:.4g}" for k, v in params.items())
 
 
 def _screen(model: ResidualModel, cands: list[Candidate], r0: np.ndarray) -> None:
@@ -221,11 +304,59 @@ def _screen(model: ResidualModel, cands: list[Candidate], r0: np.ndarray) -> Non
         lin = lsq_linear(c.signature * w[:, None], -r0 * w,
                          bounds=(lower - 1e-12, upper + 1e-12))  # fmt: skip
         c.u_linear = np.clip(c.u_null + lin.x, 0.0, 1.0)
-        c.predicted = float(np.sum(((r0 + c.signature @ lin.x) * w) ** 2))
+        c.r_linear = r0 + c.signature @ lin.x
+        c.predicted = float(np.sum((c.r_linear * w) ** 2))
 
 
-def _bic(chi2: float, k: int, n: int, n_eff: float) -> float:
-    return chi2 * n_eff / n + k * math.log(n_eff)
+class Evidence:
+    """The BIC's counting of a residual vector (noise units), per segment: a channel of a test,
+    or a test's targets (module docstring, step 4). Each segment's effective samples are those
+    of the model's residual as it is (``r0``): an effect must explain its structure."""
+
+    def __init__(self, segments: list[slice], r0: np.ndarray) -> None:
+        self.segments = segments
+        self.n = np.array([s.stop - s.start for s in segments], dtype=float)
+        self.n_eff = np.array([effective_samples(r0[s]) if s.stop - s.start > 1 else 1.0
+                               for s in segments])  # fmt: skip
+        self.total = max(float(self.n_eff.sum()), 1.0)
+
+    def variances(self, res: np.ndarray) -> np.ndarray:
+        """Each segment's residual variance in noise units, at least the noise's (1)."""
+        chi2 = np.array([float(res[s] @ res[s]) for s in self.segments])
+        return np.maximum(chi2 / np.maximum(self.n, 1.0), 1.0)
+
+    def deviance(self, res: np.ndarray) -> float:
+        """sum over segments of n_eff ln(variance): -2 ln L up to a constant."""
+        return float(self.n_eff @ np.log(self.variances(res)))
+
+    def bic(self, res: np.ndarray, k: int) -> float:
+        return self.deviance(res) + k * math.log(self.total)
+
+    def weights(self, res: np.ndarray) -> np.ndarray:
+        """Per residual entry, what a unit of chi2 there is worth in the deviance near ``res``
+        (n_eff / (n variance) of its segment)."""
+        out = np.empty(len(res))
+        for s, v, n, ne in zip(self.segments, self.variances(res), self.n, self.n_eff,
+                               strict=True):  # fmt: skip
+            out[s] = ne / (n * v)
+        return out
+
+
+def segments_of(model: ResidualModel) -> list[slice]:
+    """The residual vector's segments: each test's channels, then its targets as one."""
+    if hasattr(model, "segments"):
+        return model.segments()
+    out, k = [], 0
+    for test, layout in zip(model.tests, model.layouts, strict=True):
+        n_test = len(test.time)
+        for name in layout.channels:
+            m = int(np.isfinite(test.columns[name][:n_test]).sum())
+            out.append(slice(k, k + m))
+            k += m
+        if test.spec.targets:
+            out.append(slice(k, k + len(test.spec.targets)))
+            k += len(test.spec.targets)
+    return out
 
 
 def _promise(c: Candidate) -> float:
@@ -235,42 +366,37 @@ def _promise(c: Candidate) -> float:
     return min(c.screened, c.predicted)
 
 
-def _refine(model: ResidualModel, cands: list[Candidate], max_evaluations: int) -> None:
+def _refine(model: ResidualModel, cands: list[Candidate], max_evaluations: int,
+            worth: Callable[[Candidate], bool] = lambda c: True) -> None:  # fmt: skip
+    """Fit the most promising candidates (module docstring, step 3) that are ``worth`` it."""
     ranked = sorted(cands, key=_promise)
     best = _promise(ranked[0]) if ranked else math.inf
     chosen = [c for i, c in enumerate(ranked)
-              if i < REFINE_BEST or _promise(c) <= REFINE_WITHIN * best]  # fmt: skip
+              if (i < REFINE_BEST or _promise(c) <= REFINE_WITHIN * best)
+              and worth(c)]  # fmt: skip
+    w = model.noise_factors
     for c in chosen:
         start = c.u_linear if c.predicted <= c.screened or c.u_grid is None else c.u_grid
         result = fit(
             model, c.params, start, max_evaluations, xtol=REFINE_XTOL, in_noise_units=True
         )  # the chi2 the selection scores
-        c.u, c.residual, c.refined = result.u, result.residual, True
+        c.u, c.residual, c.jac, c.refined = result.u, result.residual, result.jac, True
         if c.u_grid is not None and model.chi_square(result.residual) > c.screened:
-            c.u, c.residual = c.u_grid, c.r_grid  # the fit wandered off: keep the grid point
+            # the fit wandered off: keep the grid point, its sensitivities the screen's
+            c.u, c.residual, c.jac = c.u_grid, c.r_grid, c.signature * w[:, None]
 
 
-def _confounded(best: Candidate, cands: list[Candidate], w: np.ndarray, scale: float) -> list[str]:
-    """Candidates about as good as ``best``, or that look alike on these tests (module
-    docstring, step 5): the part of a candidate's predicted change (its signature times its
-    fitted size, in noise units) that the best's cannot reproduce at any size is worth less than
-    :data:`CONFOUNDED_EVIDENCE` of chi2 (scaled by ``scale`` = n_eff / n, as the BIC is); a
-    candidate fitted to (nearly) nothing, whose change is itself below that, is no look-alike."""
-    out = []
-    a = _predicted_change(best, w)
-    for c in cands:
-        if c is best or not c.refined:
-            continue
-        close = c.bic - best.bic < CONFOUNDED_EVIDENCE
-        alike = False
-        b = _predicted_change(c, w)
-        visible = b is not None and float(b @ b) * scale >= CONFOUNDED_EVIDENCE
-        if visible and a is not None and a.shape == b.shape and a @ a > 0.0:
-            orthogonal = b - (b @ a) / (a @ a) * a
-            alike = float(orthogonal @ orthogonal) * scale < CONFOUNDED_EVIDENCE
-        if close or alike:
-            out.append(c.effect)
-    return out
+def _wald(c: Candidate, weights: np.ndarray | None) -> tuple[float, np.ndarray]:
+    """Wald statistic of the candidate's change from its null and the standard errors of its
+    units: information J^T diag(weights) J, the weights those of :meth:`Evidence.weights` at
+    the fit (each channel's residual variance and effective samples)."""
+    k = len(c.params)
+    if c.jac is None or c.u is None or weights is None:
+        return 0.0, np.full(k, math.inf)
+    info = c.jac.T @ (c.jac * weights[:, None])
+    d = c.u - c.u_null
+    cov = np.linalg.pinv(info)
+    return float(d @ info @ d), np.sqrt(np.maximum(np.diag(cov), 0.0))
 
 
 def _predicted_change(c: Candidate, w: np.ndarray) -> np.ndarray | None:
@@ -281,26 +407,108 @@ def _predicted_change(c: Candidate, w: np.ndarray) -> np.ndarray | None:
     return change if float(change @ change) > 0.0 else None
 
 
+def alike(a: np.ndarray | None, b: np.ndarray | None, weights: np.ndarray | float) -> bool:
+    """Whether a change ``b`` (noise units) is one that ``a``, at some size, reproduces: what is
+    left of ``b`` outside ``a``'s direction is worth less than :data:`CONFUSION_MARGIN` in the
+    deviance (a unit of chi2 at an entry worth ``weights`` there, :meth:`Evidence.weights`),
+    while ``b`` itself is worth more (a candidate fitted to nearly nothing is no look-alike).
+    A plain cosine would call two resistances collinear at 0.995 whatever the noise."""
+    if a is None or b is None or a.shape != b.shape:
+        return False
+    aa = float((a * weights) @ a)
+    if aa <= 0.0 or float((b * weights) @ b) < CONFUSION_MARGIN:
+        return False
+    rest = b - float((b * weights) @ a) / aa * a
+    return float((rest * weights) @ rest) < CONFUSION_MARGIN
+
+
+@dataclass
+class Judgement:
+    """The outcome of :func:`judge`: the confusion set (best first; one member: named), the
+    rejected candidates with the reason."""
+
+    confusion_set: list[Candidate]
+    rejected: dict[str, str]
+
+
+def judge(cands: Sequence[Candidate], none_bic: float, w: np.ndarray,
+          weights: np.ndarray | float, has_holdout: bool) -> Judgement:  # fmt: skip
+    """Statuses of the refined candidates and the confusion set (module docstring, steps 5 and
+    6); ``w`` the noise factors, ``weights`` the deviance's worth of a unit of chi2 per entry
+    (:meth:`Evidence.weights` of the model as it is)."""
+    eligible, rejected = [], {}
+    for c in (c for c in cands if c.refined):
+        evidence = none_bic - c.bic
+        threshold = float(chi2_dist.ppf(SIZE_CONFIDENCE, len(c.params)))
+        gain = c.holdout_gain or 0.0
+        if evidence <= NAME_EVIDENCE:
+            c.status, c.reason = "weak", f"BIC only {evidence:.3g} below none"
+        elif c.wald <= threshold:
+            c.status = "weak"
+            c.reason = f"size not significantly nonzero (Wald {c.wald:.3g} <= {threshold:.3g})"
+        elif has_holdout and gain <= HOLDOUT_EVIDENCE:
+            c.status = "rejected"
+            c.reason = (
+                f"fits the training tests (BIC {evidence:.3g} below none) but makes the "
+                f"holdout worse (gain {gain:.3g})" if gain < 0.0 else
+                f"the holdout does not confirm it (gain {gain:.3g} <= {HOLDOUT_EVIDENCE:g})"
+            )  # fmt: skip
+            rejected[c.effect] = c.reason
+        else:
+            eligible.append(c)
+    eligible.sort(key=lambda c: c.score)
+    if not eligible:
+        return Judgement([], rejected)
+    best = eligible[0]
+    a = _predicted_change(best, w)
+    group = [best]
+    for c in eligible[1:]:
+        close = c.score - best.score < CONFUSION_MARGIN
+        separated = has_holdout and (best.holdout_gain or 0.0) - (c.holdout_gain or 0.0) >= (
+            CONFUSION_MARGIN
+        )
+        if close or (alike(a, _predicted_change(c, w), weights) and not separated):
+            group.append(c)
+        else:
+            c.status, c.reason = "weak", f"score {c.score - best.score:.3g} behind {best.effect}"
+    status = "named" if len(group) == 1 else "confused"
+    for c in group:
+        c.status, c.reason = status, ""
+    return Judgement(group, rejected)
+
+
 def separating_maneuver(
     base: VehicleConfig, sizes: Mapping[str, dict[str, float]], jobs: int = 1
-) -> tuple[str | None, str | None, dict[str, float]]:
-    """(scenario, terrain, gap per maneuver) where effects at their ``sizes`` differ most: the
-    gap of one's predicted run against the other's, the first as the 'measurement'."""
+) -> tuple[tuple[str, str | None, dict[str, Any]] | None, dict[str, float], dict[str, float]]:
+    """(maneuver, gap per maneuver, per-channel difference in the best one) where
+    effects at their ``sizes`` differ most: the gap of one's predicted run against the other's,
+    the first as the 'measurement'; for more than two, of the pair least apart."""
     from skidsteer_env.measured.separate import maneuver_gap
 
     names = list(sizes)
     if len(names) < 2:
-        return None, None, {}
+        return None, {}, {}
     tasks = [(base, sizes, m) for m in MANEUVERS]
     if jobs > 1:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            gaps = list(pool.map(maneuver_gap, tasks))
+            found = list(pool.map(maneuver_gap, tasks))
     else:
-        gaps = [maneuver_gap(t) for t in tasks]
-    table = {f"{m[0]}" + (f"@{m[1]}" if m[1] else ""): g for m, g in zip(MANEUVERS, gaps,
-                                                                          strict=True)}  # fmt: skip
+        found = [maneuver_gap(t) for t in tasks]
+    gaps = [g for g, _ in found]
+    table = {maneuver_label(m): g for m, g in zip(MANEUVERS, gaps, strict=True)}
     best = int(np.argmax(gaps))
-    return MANEUVERS[best][0], MANEUVERS[best][1], table
+    return MANEUVERS[best], table, found[best][1]
+
+
+def maneuver_label(m: tuple[str, str | None, dict[str, Any]]) -> str:
+    """``scenario[@terrain] key=value ...``: a maneuver as the user would ask for it."""
+    params = " ".join(f"{k}={v:g}" for k, v in m[2].items())
+    return m[0] + (f"@{m[1]}" if m[1] else "") + (f" {params}" if params else "")
+
+
+def _say(progress: Progress | None, what: str) -> None:
+    if progress is not None:
+        progress(what)
 
 
 def discover(
@@ -312,65 +520,109 @@ def discover(
     jobs: int = 2,
     max_evaluations: int = 12,
     separate: bool = True,
+    progress: Progress | None = None,
 ) -> Discovery:
-    """Name the missing effect (module docstring)."""
+    """Name the missing effect, or say which ones the tests cannot tell apart, or none (module
+    docstring); ``progress`` is told each stage as it starts."""
     started = clock.perf_counter()
     base = base_vehicle(train[0], vehicle, overrides)
     cands = candidates_of(effects)
     pool = ProcessPoolExecutor(max_workers=jobs) if jobs > 1 else None
     try:
+        _say(progress, "compare")
         model = ResidualModel(train, base, pool)
-        r0 = model.residuals([{}])[0]
-        n = len(r0)
-        n_eff = model.effective_samples(r0)
-        none_bic = _bic(model.chi_square(r0), 0, n, n_eff)
-        gaps0 = [c.gap for c in model.baseline]
-        floors = [c.noise_floor for c in model.baseline]
-        explained = all(g <= NOISE_MARGIN * f for g, f in zip(gaps0, floors, strict=True))
-        if cands and not explained:
-            _screen(model, cands, r0)
-            _refine(model, cands, max_evaluations)
-            for c in cands:
-                if c.refined:
-                    c.bic = _bic(model.chi_square(c.residual), len(c.params), n, n_eff)
-        evaluations = model.evaluations
-        weights = model.noise_factors
+        hold = ResidualModel(holdout, base, pool) if holdout else None
+        judgement, evaluations = _search(model, hold, cands, max_evaluations, progress)
     finally:
         if pool is not None:
             pool.shutdown()
-    refined = sorted((c for c in cands if c.refined), key=lambda c: c.bic)
-    best = refined[0] if refined and none_bic - refined[0].bic > NAME_EVIDENCE else None
-    named = best.effect if best is not None else "none"
-    confounded = _confounded(best, refined, weights, n_eff / n) if best is not None else []
-    group = [named] + confounded if best is not None else []
-    maneuver = terrain = None
-    if confounded and separate:
-        sizes = {c.effect: c.size for c in refined if c.effect in group}
-        maneuver, terrain, _ = separating_maneuver(base, sizes, jobs)
-    changes = best.size if best is not None else {}
-    fitted = with_overrides(base, changes, source="discover") if changes else None
+    group = judgement.confusion_set
+    best = group[0] if group else None
     result = Discovery(
-        named_effect=named,
-        parameters=changes,
-        confounded_with=confounded,
-        separating_maneuver=maneuver,
-        separating_terrain=terrain,
+        named_effect=best.effect if best is not None else "none",
+        parameters=best.size if best is not None else {},
+        confounded_with=[c.effect for c in group[1:]],
+        separating_maneuver=None,
+        separating_terrain=None,
         candidates=[],
         gap={},
         noise_floor={},
         runtime_s=0.0,
-        vehicle=fitted,
+        verdict="none" if best is None else ("named" if len(group) == 1 else "confused"),
+        holdout="confirmed" if holdout and best is not None else "untested",
+        confusion_set=[c.effect for c in group],
+        rejected=judgement.rejected,
         tests={"train": list(train), "holdout": list(holdout)},
         evaluations=evaluations,
     )
-    _before_after(result, base, changes, model.baseline)
-    after_train = result.gap["train"]["after"]
+    if len(group) > 1:
+        from skidsteer_env.measured.separate import advice
+
+        result.advice = advice([c.effect for c in group])
+        if separate:
+            _say(progress, f"separating maneuver of {len(group)}")
+            sizes = {c.effect: c.size for c in group}
+            m, table, diff = separating_maneuver(base, sizes, jobs)
+            if m is not None:
+                result.separating_maneuver, result.separating_terrain = m[0], m[1]
+                result.separating_params = dict(m[2])
+            result.maneuver_gaps, result.separating_difference = table, diff
+    if best is not None:
+        result.vehicle = with_overrides(base, result.parameters, source="discover")
+    _say(progress, "gaps before and after")
+    _before_after(result, base, result.parameters, model.baseline, hold)
     result.candidates = [
-        c.row(named, group, after_train if c is best else None)
-        for c in sorted(cands, key=lambda c: (c.bic, _promise(c)))
-    ]
+        c.row(result.gap["train"]["after"] if c is best else None,
+              dict(zip((p.key for p in c.params), _stderr(c), strict=True)),
+              c is best)
+        for c in sorted(cands, key=lambda c: (c.score, _promise(c)))
+    ]  # fmt: skip
     result.runtime_s = clock.perf_counter() - started
     return result
+
+
+def _stderr(c: Candidate) -> list[float]:
+    """Standard errors of a candidate's parameters in their own units (inf: not refined)."""
+    se_u = c.se_u if c.se_u is not None else np.full(len(c.params), math.inf)
+    u = c.u if c.u is not None else c.u_null
+    return [float(s * abs(p.slope(v))) for p, s, v in zip(c.params, se_u, u, strict=True)]
+
+
+def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candidate],
+            max_evaluations: int, progress: Progress | None) -> tuple[Judgement, int]:  # fmt: skip
+    """Screen, refine, score and judge the candidates (module docstring, steps 2 to 6): the
+    judgement and the model evaluations."""
+    r0 = model.residuals([{}])[0]
+    w = model.noise_factors
+    ev = Evidence(segments_of(model), r0 * w)
+    none_bic = ev.bic(r0 * w, 0)
+    explained = all(c.gap <= NOISE_MARGIN * c.noise_floor for c in model.baseline)
+    if cands and not explained:
+        _say(progress, f"screen {len(cands)} candidates")
+        _screen(model, cands, r0)
+
+        def worth(c: Candidate) -> bool:
+            """Could it be named at its screening promise, its parameters free of charge?"""
+            promise = min(ev.deviance(r * w) for r in (c.r_grid, c.r_linear) if r is not None)
+            return promise < none_bic - NAME_EVIDENCE
+
+        _say(progress, "refine")
+        _refine(model, cands, max_evaluations, worth)
+        for c in (c for c in cands if c.refined):
+            c.chi2 = model.chi_square(c.residual)
+            c.bic = ev.bic(c.residual * w, len(c.params))
+            c.wald, c.se_u = _wald(c, ev.weights(c.residual * w))
+    evaluations = model.evaluations
+    refined = [c for c in cands if c.refined]
+    if hold is not None and refined:
+        _say(progress, f"holdout of {len(refined)}")
+        h0, wh = hold.residuals([{}])[0], hold.noise_factors
+        ev_h = Evidence(segments_of(hold), h0 * wh)
+        for c, r in zip(refined, hold.residuals([c.size for c in refined]), strict=True):
+            c.holdout_gain = ev_h.deviance(h0 * wh) - ev_h.deviance(r * wh)
+        evaluations += hold.evaluations
+    judgement = judge(refined, none_bic, w, ev.weights(r0 * w), hold is not None)
+    return judgement, evaluations
 
 
 def _pooled(comparisons: Sequence[Comparison], attr: str) -> float:
@@ -380,17 +632,15 @@ def _pooled(comparisons: Sequence[Comparison], attr: str) -> float:
 
 
 def _before_after(result: Discovery, base: VehicleConfig, changes: dict[str, float],
-                  baseline_train: list[Comparison]) -> None:  # fmt: skip
+                  baseline_train: list[Comparison],
+                  hold: ResidualModel | None) -> None:  # fmt: skip
     """Gaps before and after (pooled RMS over the tests) on training and holdout tests."""
     for kind in ("train", "holdout"):
         tests = result.tests[kind]
         if not tests:
             result.gap[kind], result.noise_floor[kind] = None, None
             continue
-        if kind == "train":
-            before = baseline_train
-        else:
-            before = [compare(t, replay(t, vehicle_for(t, base)), iso=False) for t in tests]
+        before = baseline_train if kind == "train" else hold.baseline
         after = before
         if changes:
             after = [compare(t, replay(t, vehicle_for(t, base, changes)), iso=False)

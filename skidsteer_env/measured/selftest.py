@@ -6,8 +6,11 @@ its fitted units, so a log-sized effect spans its decades), runs the training an
 maneuvers with it at the physics rate, and degrades the recordings as a field test would:
 Gaussian noise of a drawn share of each channel's spread, an odd sample rate with jitter,
 dropouts, and a drawn subset of the channels (the commands kept whole). Then ``discover`` runs
-on the training tests, and its answer is scored: the right name (or ``none``), and how much of
-the holdout gap above the noise floor the added effect removed.
+on the training tests (the holdout given too), and its answer is scored: the right name (or
+``none``), or the hidden effect in a confusion set of at most :data:`MAX_CONFUSION`, and how much
+of the holdout gap above the noise floor the added effect removed. Each trial is reported as it
+ends (hidden and fitted sizes), under a progress bar (tqdm) that shows the stage of the running
+trial.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ TRAIN: tuple[Maneuver, ...] = (
     ("accel", "sandy-loam", {"speed": 8.0, "throttle": 0.4, "duration": 20.0}),
 )
 HOLDOUT: tuple[Maneuver, ...] = (("brake", "sandy-loam", {"speed": 10.0, "brake": 0.15}),)
+MAX_CONFUSION = 3  # a confusion set larger than this does not count as an answer
 
 
 def make_test(folder: Path, maneuver: Maneuver, hidden: dict[str, float], seed: int,
@@ -70,13 +74,32 @@ class Trial:
     noise: float
     rate_hz: float
     channels: int
+    verdict: str = "none"
+    fitted: dict[str, float] = field(default_factory=dict)
+    rejected: dict[str, str] = field(default_factory=dict)
 
     @property
     def correct(self) -> bool:
+        """The right name, or the hidden effect in a confusion set of at most 3."""
+        group = [self.named, *self.confounded_with]
         return self.named == self.hidden or (
-            self.hidden != "none" and self.hidden in self.confounded_with
-            and self.named != "none"
+            self.hidden != "none" and self.named != "none" and self.hidden in group
+            and len(group) <= MAX_CONFUSION
         )  # fmt: skip
+
+    def line(self) -> str:
+        """One line for the progress log: the hidden effect and size, what was found."""
+        mark = "ok" if self.correct else "MISS"
+        found = self.named if self.verdict != "confused" else "{" + ", ".join(
+            [self.named, *self.confounded_with]) + "}"  # fmt: skip
+        shrink = "-" if self.holdout_shrink is None else f"{self.holdout_shrink:.0%}"
+        return (f"{mark:4s} hidden {self.hidden} {_short(self.size)} -> {self.verdict} "
+                f"{found} {_short(self.fitted)}; holdout shrink {shrink}; "
+                f"{self.runtime_s:.0f} s")  # fmt: skip
+
+
+def _short(size: dict[str, float]) -> str:
+    return "(" + ", ".join(f"{k.split('.')[-1]} {v:.4g}" for k, v in size.items()) + ")"
 
 
 @dataclass
@@ -103,6 +126,9 @@ class SelfTest:
             "named_right_or_confounded": float(np.mean([t.correct for t in self.trials]))
             if self.trials
             else 0.0,  # fmt: skip
+            "right_or_in_small_confusion_set": float(np.mean([t.correct for t in self.trials]))
+            if self.trials
+            else 0.0,  # fmt: skip
             "none_right": float(np.mean([t.named == "none" for t in none_trials]))
             if none_trials
             else None,  # fmt: skip
@@ -126,7 +152,8 @@ def draw_effect(rng: np.random.Generator, none_share: float) -> tuple[str, dict[
     return c.effect, {p.key: p.value(v) for p, v in zip(c.params, u, strict=True)}
 
 
-def run_trial(root: Path, k: int, rng: np.random.Generator, jobs: int) -> Trial:
+def run_trial(root: Path, k: int, rng: np.random.Generator, jobs: int,
+              stage=None) -> Trial:  # fmt: skip
     hidden, size = draw_effect(rng, none_share=0.2)
     noise = float(rng.uniform(0.005, 0.03))
     rate = float(rng.uniform(25.0, 120.0))
@@ -139,7 +166,7 @@ def run_trial(root: Path, k: int, rng: np.random.Generator, jobs: int) -> Trial:
     hold = [load_test(make_test(root / f"{k}-holdout-{i}", m, size, seed + 9 + i, **args))
             for i, m in enumerate(HOLDOUT)]  # fmt: skip
     started = clock.perf_counter()
-    found = discover(train, hold, jobs=jobs)
+    found = discover(train, hold, jobs=jobs, progress=stage)
     shrink = None
     g, floor = found.gap.get("holdout"), found.noise_floor.get("holdout")
     if g is not None and floor is not None and g["before"] > floor:
@@ -147,17 +174,29 @@ def run_trial(root: Path, k: int, rng: np.random.Generator, jobs: int) -> Trial:
         excess_after = max(g["after"] ** 2 - floor**2, 0.0)
         shrink = 1.0 - math.sqrt(excess_after / excess_before)
     return Trial(hidden, size, found.named_effect, found.confounded_with, shrink,
-                 clock.perf_counter() - started, noise, rate, len(channels))  # fmt: skip
+                 clock.perf_counter() - started, noise, rate, len(channels), found.verdict,
+                 found.parameters, found.rejected)  # fmt: skip
 
 
-def self_test(out: Path, trials: int = 10, seed: int = 0, jobs: int = 2, progress=None) -> SelfTest:
-    """Run ``trials`` self-test trials (module docstring) under ``out``."""
+def self_test(out: Path, trials: int = 10, seed: int = 0, jobs: int = 2, progress=None,
+              bar: bool = False) -> SelfTest:  # fmt: skip
+    """Run ``trials`` self-test trials (module docstring) under ``out``; ``progress`` is given
+    each trial as it ends; ``bar`` shows a progress bar (on stderr) with the running stage."""
+    from tqdm import tqdm
+
     rng = np.random.default_rng(seed)
     result = SelfTest()
     work = out / "tests"
     work.mkdir(parents=True, exist_ok=True)
-    for k in range(trials):
-        result.trials.append(run_trial(work, k, rng, jobs))
-        if progress is not None:
-            progress(result.trials[-1])
+    with tqdm(total=trials, disable=not bar, unit="trial", dynamic_ncols=True) as pbar:
+
+        def stage(what: str) -> None:
+            pbar.set_postfix_str(what, refresh=True)
+
+        for k in range(trials):
+            stage("making the tests")
+            result.trials.append(run_trial(work, k, rng, jobs, stage))
+            pbar.update(1)
+            if progress is not None:
+                progress(result.trials[-1], pbar.write)
     return result

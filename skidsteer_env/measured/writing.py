@@ -113,6 +113,10 @@ def _residual_figure(name: str, before, after, path: Path) -> bool:
     return True
 
 
+def _plus_minus(stderr: float | None) -> str:
+    return "" if stderr is None else f" +- {stderr:.2g}"
+
+
 def write_discovery(out: Path, found) -> Path:
     """``report.json``, ``report.md``, ``vehicle.yaml`` (when an effect is named), the
     comparison of every test with the model as it was, and residual plots before and after."""
@@ -130,25 +134,19 @@ def write_discovery(out: Path, found) -> Path:
     lines = [f"# discover: {found.named_effect}", ""]
     if found.parameters:
         lines += [f"- {k} = {v:.6g}" for k, v in found.parameters.items()]
-    if found.confounded_with:
-        lines += [
-            "",
-            f"Confounded with: {', '.join(found.confounded_with)}; the maneuver that "
-            f"separates them best: {found.separating_maneuver}"
-            + (f" on {found.separating_terrain}" if found.separating_terrain else ""),
-        ]
+    lines += ["", *(line.strip() for line in found.summary()), "",
+              f"Selection: {found.criterion}.", ""]  # fmt: skip
     lines += [
-        "",
-        f"Selection: {found.criterion}; an effect is named when its BIC is more than "
-        "10 below that of none.",
-        "",
-        "| candidate | BIC | refined | size |",
-        "|---|---|---|---|",
+        "| candidate | BIC | holdout gain | status | size | why |",
+        "|---|---|---|---|---|---|",
     ]
     for c in found.candidates:
-        size = ", ".join(f"{k.split('.')[-1]} {v:.4g}" for k, v in c["parameters"].items())
+        size = ", ".join(f"{k.split('.')[-1]} {v:.4g}" + _plus_minus(c["stderr"].get(k))
+                         for k, v in c["parameters"].items())  # fmt: skip
         score = "-" if c["score"] is None else f"{c['score']:.5g}"
-        lines.append(f"| {c['effect']} | {score} | {c['refined']} | {size} |")
+        gain = "-" if c["holdout_gain"] is None else f"{c['holdout_gain']:.4g}"
+        lines.append(f"| {c['effect']} | {score} | {gain} | {c['status']} | {size} "
+                     f"| {c['reason']} |")  # fmt: skip
     lines += ["", "| tests | gap before | gap after | noise floor |", "|---|---|---|---|"]
     for kind in ("train", "holdout"):
         g = found.gap.get(kind)

@@ -1,0 +1,91 @@
+"""Discover on field tests made outside the project (:mod:`fieldlab`): a set of trials, each a
+hidden effect (or none) with training and holdout maneuvers; one JSON line per trial.
+
+Run from the worktree: ``PYTHONPATH=$PWD:tests python tests/fieldlab_trials.py OUT [JOBS]``.
+Not a test (it takes tens of minutes); its figures go in the report.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from fieldlab import make_field_test
+
+from skidsteer_env.io import to_jsonable
+from skidsteer_env.measured.discover import discover
+from skidsteer_env.measured.spec import load_test
+
+PAYLOAD = {"mass_kg": 1100.0, "x_m": -0.8, "y_m": 0.0, "z_m": 0.5}
+# (label, hidden, training maneuvers, holdout maneuvers, terrain)
+TRIALS = (
+    ("rolling 0.03", {"rolling_resistance": 0.03}, ("accel_coast", "skid_turn"),
+     ("steady_circle",), "asphalt"),
+    ("friction 66", {"drive_friction": 66.0}, ("accel_coast", "skid_turn"),
+     ("steady_circle",), "asphalt"),
+    ("scrub 0.18", {"lateral_scrub": 0.18}, ("skid_turn", "steady_circle"), ("weave",),
+     "asphalt"),
+    ("drag 8", {"aero_drag": 8.0}, ("accel_coast", "steady_circle"), ("weave",), "asphalt"),
+    ("payload 1100", {"payload": PAYLOAD}, ("accel_coast", "skid_turn"), ("steady_circle",),
+     "asphalt"),
+    ("clean asphalt", {}, ("accel_coast", "skid_turn"), ("steady_circle",), "asphalt"),
+    ("clean soft soil", {}, ("accel_coast", "skid_turn"), ("steady_circle",), "sandy-loam"),
+    ("rolling 0.02", {"rolling_resistance": 0.02}, ("accel_coast", "steady_circle"),
+     ("skid_turn",), "asphalt"),
+    ("friction 40", {"drive_friction": 40.0}, ("accel_coast", "steady_circle"), ("weave",),
+     "asphalt"),
+    ("clean asphalt 2", {}, ("skid_turn", "weave"), ("accel_coast",), "asphalt"),
+)  # fmt: skip
+
+
+def shrink(gap: dict | None, floor: float | None) -> float | None:
+    """Share of the holdout gap's excess over the noise floor the named effect removed."""
+    if gap is None or floor is None or gap["before"] <= floor:
+        return None
+    before = gap["before"] ** 2 - floor**2
+    after = max(gap["after"] ** 2 - floor**2, 0.0)
+    return 1.0 - math.sqrt(after / before)
+
+
+def run(out: Path, jobs: int, only: set[str] | None = None) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    for k, (label, hidden, train_m, hold_m, terrain) in enumerate(TRIALS):
+        if only and label not in only:
+            continue
+        seed = 100 + 10 * k
+        train = [load_test(make_field_test(out / f"{k}-train-{m}", m, hidden, seed + i,
+                                           terrain=terrain))
+                 for i, m in enumerate(train_m)]  # fmt: skip
+        hold = [load_test(make_field_test(out / f"{k}-hold-{m}", m, hidden, seed + 5 + i,
+                                          terrain=terrain))
+                for i, m in enumerate(hold_m)]  # fmt: skip
+        started = time.perf_counter()
+        found = discover(train, hold, jobs=jobs)
+        row = {
+            "trial": label, "hidden": hidden, "train": train_m, "holdout": hold_m,
+            "terrain": terrain, "verdict": found.verdict, "named": found.named_effect,
+            "parameters": found.parameters, "confusion_set": found.confusion_set,
+            "rejected": found.rejected, "separating": found.separating_maneuver,
+            "separating_terrain": found.separating_terrain,
+            "separating_params": found.separating_params,
+            "separating_difference": dict(sorted(found.separating_difference.items(),
+                                                 key=lambda kv: -kv[1])[:5]),
+            "gap": found.gap, "noise_floor": found.noise_floor,
+            "holdout_shrink": shrink(found.gap.get("holdout"), found.noise_floor.get("holdout")),
+            "candidates": [{k: c[k] for k in ("effect", "score", "holdout_gain", "status",
+                                              "reason", "parameters")}
+                           for c in found.candidates if c["refined"]],
+            "runtime_s": time.perf_counter() - started, "evaluations": found.evaluations,
+        }  # fmt: skip
+        with (out / "trials.jsonl").open("a") as f:
+            f.write(json.dumps(to_jsonable(row)) + "\n")
+        print(label, found.summary(), row["holdout_shrink"], f"{row['runtime_s']:.0f} s",
+              flush=True)  # fmt: skip
+
+
+if __name__ == "__main__":
+    run(Path(sys.argv[1]), int(sys.argv[2]) if len(sys.argv) > 2 else 2,
+        set(sys.argv[3].split(",")) if len(sys.argv) > 3 else None)  # fmt: skip

@@ -1,0 +1,136 @@
+"""Discover's judgement on small synthetic residual models (no simulator): candidates that fit
+the training tests alike are reported as one confusion set, a holdout that tells them apart
+names one, a fit that makes the holdout worse is rejected, and a small share of a large
+structured misfit explained is no effect.
+
+Each synthetic "test" is a residual vector model - measurement in noise units: the
+candidates' signals times their sizes, less the hidden effect's signal and the noise.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from skidsteer_env.measured.calibrate import Parameter
+from skidsteer_env.measured.discover import Candidate, _promise, _search, alike
+from skidsteer_env.measured.noise import effective_samples
+from skidsteer_env.measured.separate import advice
+
+T = np.linspace(0.0, 10.0, 400)
+
+
+class LinearModel:
+    """A ResidualModel stand-in: residual = sum of each candidate's signal x its size - data."""
+
+    def __init__(self, signals: dict[str, np.ndarray], data: np.ndarray,
+                 channels: int = 1) -> None:  # fmt: skip
+        self.signals, self.data, self.channels = signals, data, channels
+        self.noise_factors = np.ones(len(data))
+        self.evaluations = 0
+        self.baseline = [SimpleNamespace(gap=10.0, noise_floor=1.0)]
+
+    def residuals(self, changes: list[dict[str, float]]) -> list[np.ndarray]:
+        self.evaluations += len(changes)
+        out = []
+        for c in changes:
+            r = -self.data.copy()
+            for key, value in c.items():
+                r += self.signals[key.split(".")[1]] * value
+            out.append(r)
+        return out
+
+    def chi_square(self, res: np.ndarray) -> float:
+        return float(np.sum(res**2))
+
+    def segments(self) -> list[slice]:
+        """Its channels: equal parts of the vector."""
+        edges = np.linspace(0, len(self.data), self.channels + 1).astype(int)
+        return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+    def effective_samples(self, res: np.ndarray) -> float:
+        return sum(effective_samples(res[s]) for s in self.segments())
+
+
+def _candidates(names: list[str]) -> list[Candidate]:
+    return [
+        Candidate(n, [Parameter(f"effects.{n}.size", 0.0, 2.0)], np.array([0.0])) for n in names
+    ]
+
+
+def _data(signal: np.ndarray, seed: int) -> np.ndarray:
+    return signal + np.random.default_rng(seed).normal(0.0, 1.0, len(signal))
+
+
+# load and spin act alike on the training run (a ramp), differ on the holdout (a step)
+TRAIN = {"load": T, "spin": 1.01 * T + 0.02 * np.sin(T), "other": np.cos(3.0 * T)}
+HOLD = {"load": T, "spin": np.where(T > 5.0, 10.0, 0.0), "other": np.cos(3.0 * T)}
+
+
+def test_candidates_that_fit_alike_are_one_confusion_set_and_a_holdout_separates_them():
+    model = LinearModel(TRAIN, _data(0.8 * TRAIN["load"], 1))
+    judgement, *_ = _search(model, None, _candidates(["load", "spin", "other"]), 12, None)
+    assert sorted(c.effect for c in judgement.confusion_set) == ["load", "spin"]
+    assert all(c.status == "confused" for c in judgement.confusion_set)
+    hold = LinearModel(HOLD, _data(0.8 * HOLD["load"], 2))
+    cands = _candidates(["load", "spin", "other"])
+    judgement, *_ = _search(model, hold, cands, 12, None)
+    assert [c.effect for c in judgement.confusion_set] == ["load"]
+    assert judgement.confusion_set[0].size["effects.load.size"] == pytest.approx(0.8, rel=0.05)
+    assert "behind load" in cands[1].reason
+
+
+def test_a_fit_that_makes_the_holdout_worse_is_rejected_and_nothing_is_named():
+    model = LinearModel(TRAIN, _data(0.8 * TRAIN["load"], 3))
+    # on the holdout the spin drag acts where the load resistance does not, against it
+    hold = LinearModel({"spin": 2.0 * np.where(T > 5.0, 10.0, 0.0)}, _data(0.8 * T, 4))
+    judgement, *_ = _search(model, hold, _candidates(["spin"]), 12, None)
+    assert judgement.confusion_set == []
+    assert "holdout worse" in judgement.rejected["spin"]
+
+
+def test_a_small_share_of_a_large_structured_misfit_is_no_effect():
+    """A clean twin whose replay misses one channel by 5 noise sigmas (a slow wander, as from an
+    initial-state mismatch) while three sit at the noise: a candidate that takes 5% of the
+    misfit away is not named, though the chi2 it removes, counted in noise variances at the
+    effective sample count, is worth more than the evidence asked of a name."""
+    wander = 5.0 * np.sin(0.25 * T + 1.0)
+    zeros = np.zeros_like(T)
+    data = _data(np.concatenate([zeros, zeros, zeros, wander]), 5)
+    signal = {"other": np.concatenate([zeros, zeros, zeros, 0.14 * wander + 3.0 * np.cos(3.0 * T)])}
+    model = LinearModel(signal, data, channels=4)
+    cands = _candidates(["other"])
+    judgement, *_ = _search(model, None, cands, 12, None)
+    chi0, n, n_eff = model.chi_square(data), len(data), model.effective_samples(-data)
+    removed = chi0 - min(cands[0].chi2, _promise(cands[0]))
+    assert 0.0 < removed < 0.06 * chi0
+    assert removed * n_eff / n - np.log(n_eff) > 10.0  # named in noise units alone
+    assert judgement.confusion_set == [] and cands[0].status in ("weak", "not refined")
+
+
+def test_a_change_another_reproduces_is_alike_one_it_cannot_is_not():
+    a = T / np.linalg.norm(T) * 30.0
+    assert alike(a, 1.001 * a, 1.0)
+    assert not alike(a, np.cos(3.0 * T) * 3.0, 1.0)
+    assert not alike(a, 1e-3 * a, 1.0)  # fitted to nearly nothing: no look-alike
+
+
+def test_advice_names_a_coast_down_between_a_load_and_a_torque_dependence():
+    lines = advice(["rolling_resistance", "drive_efficiency", "drive_friction"])
+    assert len(lines) == 3 and all("coast-down" in line for line in lines)
+
+
+def test_a_self_test_line_shows_the_hidden_and_fitted_sizes_and_counts_a_small_confusion_set():
+    from skidsteer_env.measured.selftest import Trial
+
+    key = "effects.rolling_resistance.coefficient"
+    fitted = {"effects.drive_friction.coulomb_nm": 61.0}
+    t = Trial("rolling_resistance", {key: 0.03}, "drive_friction", ["rolling_resistance"], 0.8,
+              12.0, 0.01, 50.0, 20, "confused", fitted)  # fmt: skip
+    assert t.correct
+    line = t.line()
+    assert "coefficient 0.03" in line and "coulomb_nm 61" in line and "80%" in line
+    t.confounded_with = ["payload", "aero_drag", "rolling_resistance"]
+    assert not t.correct  # a set of four is no answer
