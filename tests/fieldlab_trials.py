@@ -22,22 +22,22 @@ from skidsteer_env.measured.spec import load_test
 PAYLOAD = {"mass_kg": 1100.0, "x_m": -0.8, "y_m": 0.0, "z_m": 0.5}
 # (label, hidden, training maneuvers, holdout maneuvers, terrain)
 TRIALS = (
+    ("clean asphalt", {}, ("accel_coast", "skid_turn"), ("steady_circle",), "asphalt"),
+    ("clean soft soil", {}, ("accel_coast", "skid_turn"), ("steady_circle",), "sandy-loam"),
+    ("payload 1100", {"payload": PAYLOAD}, ("accel_coast", "skid_turn"), ("steady_circle",),
+     "asphalt"),
+    ("drag 8", {"aero_drag": 8.0}, ("accel_coast", "steady_circle"), ("weave",), "asphalt"),
+    ("rolling 0.02", {"rolling_resistance": 0.02}, ("accel_coast", "steady_circle"),
+     ("skid_turn",), "asphalt"),
+    ("clean asphalt 2", {}, ("skid_turn", "weave"), ("accel_coast",), "asphalt"),
+    ("friction 40", {"drive_friction": 40.0}, ("accel_coast", "steady_circle"), ("weave",),
+     "asphalt"),
     ("rolling 0.03", {"rolling_resistance": 0.03}, ("accel_coast", "skid_turn"),
      ("steady_circle",), "asphalt"),
     ("friction 66", {"drive_friction": 66.0}, ("accel_coast", "skid_turn"),
      ("steady_circle",), "asphalt"),
     ("scrub 0.18", {"lateral_scrub": 0.18}, ("skid_turn", "steady_circle"), ("weave",),
      "asphalt"),
-    ("drag 8", {"aero_drag": 8.0}, ("accel_coast", "steady_circle"), ("weave",), "asphalt"),
-    ("payload 1100", {"payload": PAYLOAD}, ("accel_coast", "skid_turn"), ("steady_circle",),
-     "asphalt"),
-    ("clean asphalt", {}, ("accel_coast", "skid_turn"), ("steady_circle",), "asphalt"),
-    ("clean soft soil", {}, ("accel_coast", "skid_turn"), ("steady_circle",), "sandy-loam"),
-    ("rolling 0.02", {"rolling_resistance": 0.02}, ("accel_coast", "steady_circle"),
-     ("skid_turn",), "asphalt"),
-    ("friction 40", {"drive_friction": 40.0}, ("accel_coast", "steady_circle"), ("weave",),
-     "asphalt"),
-    ("clean asphalt 2", {}, ("skid_turn", "weave"), ("accel_coast",), "asphalt"),
 )  # fmt: skip
 
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from skidsteer_env.measured.calibrate import Parameter
-from skidsteer_env.measured.discover import Candidate, _promise, _search, alike
+from skidsteer_env.measured.discover import Candidate, _search, alike
 from skidsteer_env.measured.noise import effective_samples
 from skidsteer_env.measured.separate import advice
 
@@ -104,10 +104,11 @@ def test_a_small_share_of_a_large_structured_misfit_is_no_effect():
     cands = _candidates(["other"])
     judgement, *_ = _search(model, None, cands, 12, None)
     chi0, n, n_eff = model.chi_square(data), len(data), model.effective_samples(-data)
-    removed = chi0 - min(cands[0].chi2, _promise(cands[0]))
+    c = cands[0]
+    removed = chi0 - min(c.chi2, *(model.chi_square(r) for r in (c.r_grid, c.r_linear)))
     assert 0.0 < removed < 0.06 * chi0
     assert removed * n_eff / n - np.log(n_eff) > 10.0  # named in noise units alone
-    assert judgement.confusion_set == [] and cands[0].status in ("weak", "not refined")
+    assert judgement.confusion_set == [] and c.status in ("weak", "not refined")
 
 
 def test_a_change_another_reproduces_is_alike_one_it_cannot_is_not():

@@ -13,40 +13,46 @@ Given measured tests (training, and optionally holdout) and a library of candida
    wheel that starts to slide, or a spin that falls into an orbit, turns a linear effect into a
    jump, and a secant alone then misjudges it.
 3. **Refine** the most promising candidates (the best three by the lower of grid and
-   linearised chi2, and any within a factor two of the best) with the full model: bounded
-   nonlinear least squares (:func:`.calibrate.fit`) from the better of the two starts, keeping
-   the grid point should the fit end worse than it.
-4. **Score** the refined fits by the Bayesian information criterion of a least-squares fit
-   whose residual variance is not known but estimated from the fit itself (Gaussian profile
-   likelihood), the residuals in units of each channel's measured noise (:mod:`.noise`; that
-   only weighs the channels against each other) and the sample count replaced by the effective
-   number of independent samples of the model's residuals as they are (lag-1 autocorrelation,
-   :func:`.noise.effective_samples`):
+   linearised deviance, step 4, and any within 6 of the best: it could join a confusion set)
+   with the full model: bounded nonlinear least squares (:func:`.calibrate.fit`) from the
+   better of the two starts, keeping the grid point should the fit end worse than it.
+4. **Score** the refined fits by the Bayesian information criterion, each channel of each
+   test (and each test's targets as a group) a segment whose residual, in units of the
+   channel's measured noise (:mod:`.noise`; targets in their sigma), has a variance the noise's
+   times a scale phi >= 1 not known but estimated from the fit itself (Gaussian profile
+   likelihood; :class:`Evidence`), and whose sample count is the effective number of
+   independent samples of the model's residual as it is (lag-1 autocorrelation,
+   :func:`.noise.effective_samples`; targets one each):
 
-       BIC = n_eff ln(chi2 / n) + k ln(n_eff)
+       BIC = sum over segments of n_eff (chi2 / (n phi) + ln phi) + k ln(sum n_eff),
+       phi = max(chi2 / n, 1)
 
-   ``none`` (k = 0) is a candidate too. The variance estimated from the residual (rather than
-   taken as the noise's) calibrates the evidence against the residual's own size: where the
-   model as it is already misses the data by more than the noise (a clean twin above its noise
-   floor, from an initial-state or settle mismatch), an effect must remove a share of that
-   misfit, not a few noise variances of it, to count. BIC rather than AIC because naming an
+   ``none`` (k = 0) is a candidate too. At the noise floor this is the familiar chi2 n_eff / n;
+   above it, the estimated scale calibrates the evidence against the channel's own misfit:
+   where the model as it is already misses a channel by more than its noise (a clean twin above
+   its noise floor, from an initial-state or settle mismatch), an effect must remove a share of
+   that misfit, not a few noise variances of it, to count. A single target keeps its stated
+   sigma (one number says nothing of its own spread). BIC rather than AIC because naming an
    effect is a choice among a few structures, where BIC is consistent (Burnham and Anderson
-   2002, ch. 6; Mangan et al., Proc. R. Soc. A 473 (2017) 20170009).
+   2002, ch. 6; Mangan et al., Proc. R. Soc. A 473 (2017) 20170009). The screening's
+   linearised sizes and the refinement's least squares are weighted as this deviance counts
+   each entry near their start (a step of iteratively reweighted least squares).
 5. **Judge** each candidate (:func:`judge`). It is *eligible* when (a) its BIC is below that of
    ``none`` by more than :data:`NAME_EVIDENCE` = 10 ("very strong", Kass and Raftery, JASA 90
    (1995) 773); (b) its size is significantly nonzero: the Wald statistic of its change from
-   the null, with the covariance of the fit (Jacobian at the fit, residual variance inflated by
-   n / n_eff), exceeds the chi-square quantile of k degrees of freedom at 0.9973 (three sigma);
-   (c) with holdout tests, it shrinks the holdout: its holdout gain, n_eff ln(chi2 before /
-   chi2 after) on the holdout tests with the training fit (nothing refitted), exceeds
+   the null, with the information of the fit (Jacobian at the fit, each entry weighted as the
+   deviance counts it there: its segment's n_eff / (n phi)), exceeds the chi-square quantile
+   of k degrees of freedom at 0.9973 (three sigma); (c) with holdout tests, it shrinks the
+   holdout: its holdout gain, the deviance of the holdout tests before less after with the
+   training fit (nothing refitted), exceeds
    :data:`HOLDOUT_EVIDENCE` = 6 ("strong"). A candidate that makes the holdout worse is
    *rejected*, and the report says so. The candidates are ranked by BIC minus holdout gain
    (the holdout as more data, no parameter fitted to it).
 6. **Confusion set**: the eligible candidates whose score is within :data:`CONFUSION_MARGIN` =
    6 of the best's (strong evidence not reached), and those whose signatures are nearly
    collinear with the best's on the training tests (the part of a candidate's linearised change
-   that the best's cannot reproduce at any size is worth less than 6 of chi2, scaled by
-   n_eff / chi2_0 as the BIC is) unless the holdout gain tells them apart by 6. One member is
+   that the best's cannot reproduce at any size is worth less than 6 in the deviance)
+   unless the holdout gain tells them apart by 6. One member is
    named; more are reported together, best first, with the **separating maneuver**: the one of
    the scenario library (:data:`MANEUVERS`) where their predictions, each at its fitted size,
    differ most (:mod:`.separate`), its predicted difference per channel, and the maneuvers that
@@ -87,7 +93,7 @@ from skidsteer_env.measured.spec import MeasuredTest
 # the secant of the sensitivities
 SCREEN_STEPS = (0.125, 0.5)
 REFINE_BEST = 3
-REFINE_WITHIN = 2.0  # also refine candidates predicting at most this times the best residual
+REFINE_WITHIN = 6.0  # also refine candidates whose promise is within this of the best's
 REFINE_XTOL = 1e-4  # sizes to 1e-4 of their range: enough to name and add an effect
 NAME_EVIDENCE = 10.0  # BIC below "none" by more than this ("very strong", Kass-Raftery)
 CONFUSION_MARGIN = 6.0  # scores within this of the best: "strong" evidence not reached
@@ -115,8 +121,8 @@ class Candidate:
     u_null: np.ndarray
     signature: np.ndarray | None = None  # linearised residual sensitivities (n, k)
     u_linear: np.ndarray | None = None
-    predicted: float = math.inf  # chi2 the linearised fit predicts
-    screened: float = math.inf  # the lowest chi2 the screening grid met
+    predicted: float = math.inf  # deviance the linearised fit predicts
+    screened: float = math.inf  # the lowest deviance the screening grid met
     u_grid: np.ndarray | None = None  # where, and its residual
     r_grid: np.ndarray | None = None
     u: np.ndarray | None = None  # refined fit
@@ -198,7 +204,8 @@ class Discovery:
     runtime_s: float
     vehicle: VehicleConfig | None = None
     criterion: str = (
-        "BIC = n_eff ln(chi2/n) + k ln n_eff (chi2 in noise units, n_eff effective samples); "
+        "BIC with each channel's variance scale profiled (chi2 in noise units, effective "
+        "samples); "
         f"named when {NAME_EVIDENCE:g} below none, its size nonzero at {SIZE_CONFIDENCE:.2%} "
         f"(Wald) and, with a holdout, the holdout gain above {HOLDOUT_EVIDENCE:g}; a "
         f"confusion set holds the candidates within {CONFUSION_MARGIN:g} of the best's score"
@@ -267,9 +274,10 @@ def _sizes(params: Mapping[str, float]) -> str:
     return ", ".join(f"{k.split('.')[-1]} {v:.4g}" for k, v in params.items())
 
 
-def _screen(model: ResidualModel, cands: list[Candidate], r0: np.ndarray) -> None:
+def _screen(model: ResidualModel, cands: list[Candidate], r0: np.ndarray, ev: Evidence) -> None:
     """Sensitivities, linearised sizes and a coarse grid of every candidate (module docstring,
-    step 2)."""
+    step 2), scored by the deviance of ``ev``; the linearised size is the least squares
+    weighted as the deviance counts each entry near the model as it is."""
     points, owners = [], []
     for c in cands:
         for j, u0 in enumerate(c.u_null):
@@ -282,13 +290,14 @@ def _screen(model: ResidualModel, cands: list[Candidate], r0: np.ndarray) -> Non
                         owners.append((c, j, u, step))
     results = model.residuals(points)
     secants: dict[tuple[int, int], list[tuple[float, np.ndarray]]] = {}
+    w = model.noise_factors
     for (c, j, u, step), r in zip(owners, results, strict=True):
-        chi2 = model.chi_square(r)
-        if chi2 < c.screened:
-            c.screened, c.u_grid, c.r_grid = chi2, u, r
+        dev = ev.deviance(r * w)
+        if dev < c.screened:
+            c.screened, c.u_grid, c.r_grid = dev, u, r
         if step == SCREEN_STEPS[0]:
             secants.setdefault((id(c), j), []).append((u[j] - c.u_null[j], r))
-    w = model.noise_factors
+    w0 = w * np.sqrt(ev.weights(r0 * w))
     for c in cands:
         cols = []
         for j in range(len(c.params)):
@@ -301,87 +310,113 @@ def _screen(model: ResidualModel, cands: list[Candidate], r0: np.ndarray) -> Non
                 cols.append((r1 - r0) / d1)
         c.signature = np.column_stack(cols)
         lower, upper = -c.u_null, 1.0 - c.u_null
-        lin = lsq_linear(c.signature * w[:, None], -r0 * w,
+        lin = lsq_linear(c.signature * w0[:, None], -r0 * w0,
                          bounds=(lower - 1e-12, upper + 1e-12))  # fmt: skip
         c.u_linear = np.clip(c.u_null + lin.x, 0.0, 1.0)
         c.r_linear = r0 + c.signature @ lin.x
-        c.predicted = float(np.sum((c.r_linear * w) ** 2))
+        c.predicted = ev.deviance(c.r_linear * w)
 
 
 class Evidence:
     """The BIC's counting of a residual vector (noise units), per segment: a channel of a test,
-    or a test's targets (module docstring, step 4). Each segment's effective samples are those
-    of the model's residual as it is (``r0``): an effect must explain its structure."""
+    or a test's targets (module docstring, step 4). Each segment's variance is the noise's
+    times a scale phi >= 1 estimated from the residual (profile likelihood): -2 ln L =
+    n_eff (chi2 / (n phi) + ln phi), phi = max(chi2 / n, 1), so n_eff chi2 / n at or below the
+    noise and n_eff (1 + ln(chi2 / n)) above it. A segment whose scale cannot be estimated (a
+    single target: one number says nothing of its own spread) keeps phi = 1, its stated sigma.
+    Each segment's effective samples are those of the model's residual as it is (``r0``): an
+    effect must explain its structure; targets count one each."""
 
-    def __init__(self, segments: list[slice], r0: np.ndarray) -> None:
-        self.segments = segments
-        self.n = np.array([s.stop - s.start for s in segments], dtype=float)
-        self.n_eff = np.array([effective_samples(r0[s]) if s.stop - s.start > 1 else 1.0
-                               for s in segments])  # fmt: skip
+    def __init__(self, segments: list[tuple[slice, bool]], r0: np.ndarray) -> None:
+        self.segments = [s for s, _ in segments]
+        self.n = np.array([max(s.stop - s.start, 1) for s in self.segments], dtype=float)
+        self.series = np.array([series for _, series in segments], dtype=bool)
+        self.n_eff = np.array([effective_samples(r0[s]) if series else float(s.stop - s.start)
+                               for s, series in segments])  # fmt: skip
+        self.scaled = self.series | (self.n >= 2)
         self.total = max(float(self.n_eff.sum()), 1.0)
 
-    def variances(self, res: np.ndarray) -> np.ndarray:
-        """Each segment's residual variance in noise units, at least the noise's (1)."""
-        chi2 = np.array([float(res[s] @ res[s]) for s in self.segments])
-        return np.maximum(chi2 / np.maximum(self.n, 1.0), 1.0)
+    def _chi2(self, res: np.ndarray) -> np.ndarray:
+        return np.array([float(res[s] @ res[s]) for s in self.segments])
+
+    def scales(self, res: np.ndarray) -> np.ndarray:
+        """Each segment's variance scale phi (module docstring, step 4)."""
+        return np.where(self.scaled, np.maximum(self._chi2(res) / self.n, 1.0), 1.0)
 
     def deviance(self, res: np.ndarray) -> float:
-        """sum over segments of n_eff ln(variance): -2 ln L up to a constant."""
-        return float(self.n_eff @ np.log(self.variances(res)))
+        """-2 ln L over the segments, the scales profiled out (up to a constant)."""
+        phi = self.scales(res)
+        return float(self.n_eff @ (self._chi2(res) / (self.n * phi) + np.log(phi)))
 
     def bic(self, res: np.ndarray, k: int) -> float:
         return self.deviance(res) + k * math.log(self.total)
 
     def weights(self, res: np.ndarray) -> np.ndarray:
         """Per residual entry, what a unit of chi2 there is worth in the deviance near ``res``
-        (n_eff / (n variance) of its segment)."""
+        (n_eff / (n phi) of its segment)."""
         out = np.empty(len(res))
-        for s, v, n, ne in zip(self.segments, self.variances(res), self.n, self.n_eff,
+        for s, v, n, ne in zip(self.segments, self.scales(res), self.n, self.n_eff,
                                strict=True):  # fmt: skip
             out[s] = ne / (n * v)
         return out
 
 
-def segments_of(model: ResidualModel) -> list[slice]:
-    """The residual vector's segments: each test's channels, then its targets as one."""
+def segments_of(model: ResidualModel) -> list[tuple[slice, bool]]:
+    """The residual vector's segments, each with whether it is a time series: each test's
+    channels, then its targets as one."""
     if hasattr(model, "segments"):
-        return model.segments()
+        return [(s, True) for s in model.segments()]
     out, k = [], 0
     for test, layout in zip(model.tests, model.layouts, strict=True):
         n_test = len(test.time)
         for name in layout.channels:
             m = int(np.isfinite(test.columns[name][:n_test]).sum())
-            out.append(slice(k, k + m))
+            out.append((slice(k, k + m), True))
             k += m
         if test.spec.targets:
-            out.append(slice(k, k + len(test.spec.targets)))
+            out.append((slice(k, k + len(test.spec.targets)), False))
             k += len(test.spec.targets)
     return out
 
 
 def _promise(c: Candidate) -> float:
-    """A candidate's screening result: the lower of the chi2 it met on the grid and the one its
-    linearised size predicts (the model is not always smooth: a grid point can beat the
+    """A candidate's screening result: the lower of the deviance it met on the grid and the one
+    its linearised size predicts (the model is not always smooth: a grid point can beat the
     linearisation, and the linearisation can find a size between grid points)."""
     return min(c.screened, c.predicted)
 
 
-def _refine(model: ResidualModel, cands: list[Candidate], max_evaluations: int,
+class _Reweighted:
+    """A residual model seen through fixed per-entry factors: its least squares, with factors
+    from :meth:`Evidence.weights` at the start, minimises the deviance to first order about the
+    start (a step of iteratively reweighted least squares)."""
+
+    def __init__(self, model: ResidualModel, factors: np.ndarray) -> None:
+        self.model, self.noise_factors = model, factors
+
+    def residuals(self, changes: list[Mapping[str, Any]]) -> list[np.ndarray]:
+        return self.model.residuals(changes)
+
+
+def _refine(model: ResidualModel, ev: Evidence, cands: list[Candidate], max_evaluations: int,
             worth: Callable[[Candidate], bool] = lambda c: True) -> None:  # fmt: skip
-    """Fit the most promising candidates (module docstring, step 3) that are ``worth`` it."""
+    """Fit the most promising candidates (module docstring, step 3) that are ``worth`` it, each
+    by least squares weighted as the deviance counts its entries near its start."""
     ranked = sorted(cands, key=_promise)
     best = _promise(ranked[0]) if ranked else math.inf
     chosen = [c for i, c in enumerate(ranked)
-              if (i < REFINE_BEST or _promise(c) <= REFINE_WITHIN * best)
+              if (i < REFINE_BEST or _promise(c) <= best + REFINE_WITHIN)
               and worth(c)]  # fmt: skip
     w = model.noise_factors
     for c in chosen:
-        start = c.u_linear if c.predicted <= c.screened or c.u_grid is None else c.u_grid
-        result = fit(
-            model, c.params, start, max_evaluations, xtol=REFINE_XTOL, in_noise_units=True
-        )  # the chi2 the selection scores
-        c.u, c.residual, c.jac, c.refined = result.u, result.residual, result.jac, True
-        if c.u_grid is not None and model.chi_square(result.residual) > c.screened:
+        linear = c.predicted <= c.screened or c.u_grid is None
+        start, r_start = (c.u_linear, c.r_linear) if linear else (c.u_grid, c.r_grid)
+        root = np.sqrt(ev.weights(r_start * w))
+        result = fit(_Reweighted(model, w * root), c.params, start, max_evaluations,
+                     xtol=REFINE_XTOL, in_noise_units=True)  # fmt: skip
+        c.u, c.residual, c.refined = result.u, result.residual, True
+        c.jac = result.jac / root[:, None]  # in noise units
+        if c.u_grid is not None and ev.deviance(result.residual * w) > c.screened:
             # the fit wandered off: keep the grid point, its sensitivities the screen's
             c.u, c.residual, c.jac = c.u_grid, c.r_grid, c.signature * w[:, None]
 
@@ -599,15 +634,15 @@ def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candid
     explained = all(c.gap <= NOISE_MARGIN * c.noise_floor for c in model.baseline)
     if cands and not explained:
         _say(progress, f"screen {len(cands)} candidates")
-        _screen(model, cands, r0)
+        _screen(model, cands, r0, ev)
 
         def worth(c: Candidate) -> bool:
             """Could it be named at its screening promise, its parameters free of charge?"""
-            promise = min(ev.deviance(r * w) for r in (c.r_grid, c.r_linear) if r is not None)
-            return promise < none_bic - NAME_EVIDENCE
+            c.reason = f"screened: at best {none_bic - _promise(c):.3g} below none, not refined"
+            return _promise(c) < none_bic - NAME_EVIDENCE
 
         _say(progress, "refine")
-        _refine(model, cands, max_evaluations, worth)
+        _refine(model, ev, cands, max_evaluations, worth)
         for c in (c for c in cands if c.refined):
             c.chi2 = model.chi_square(c.residual)
             c.bic = ev.bic(c.residual * w, len(c.params))
