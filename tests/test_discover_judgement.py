@@ -91,6 +91,15 @@ def test_a_fit_that_makes_the_holdout_worse_is_rejected_and_nothing_is_named():
     assert "holdout worse" in judgement.rejected["spin"]
 
 
+def test_a_holdout_the_effect_does_not_change_neither_confirms_nor_vetoes_it():
+    model = LinearModel(TRAIN, _data(0.8 * TRAIN["load"], 6))
+    blind = LinearModel({"load": np.zeros_like(T)}, _data(np.zeros_like(T), 7))
+    cands = _candidates(["load"])
+    judgement, *_ = _search(model, blind, cands, 12, None)
+    assert [c.effect for c in judgement.confusion_set] == ["load"]
+    assert not cands[0].holdout_sees and judgement.rejected == {}
+
+
 def test_a_small_share_of_a_large_structured_misfit_is_no_effect():
     """A clean twin whose replay misses one channel by 5 noise sigmas (a slow wander, as from an
     initial-state mismatch) while three sit at the noise: a candidate that takes 5% of the

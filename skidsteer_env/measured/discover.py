@@ -45,8 +45,11 @@ Given measured tests (training, and optionally holdout) and a library of candida
    of k degrees of freedom at 0.9973 (three sigma); (c) with holdout tests, it shrinks the
    holdout: its holdout gain, the deviance of the holdout tests before less after with the
    training fit (nothing refitted), exceeds
-   :data:`HOLDOUT_EVIDENCE` = 6 ("strong"). A candidate that makes the holdout worse is
-   *rejected*, and the report says so. The candidates are ranked by BIC minus holdout gain
+   :data:`HOLDOUT_EVIDENCE` = 6 ("strong"). A candidate that makes the holdout worse, or
+   changes it visibly (its predicted change worth 6 in the deviance) without that gain, is
+   *rejected*, and the report says so; a holdout its prediction does not change (a chassis
+   torsion in straight braking) neither confirms nor vetoes it: its name is *untested*. The
+   candidates are ranked by BIC minus holdout gain
    (the holdout as more data, no parameter fitted to it).
 6. **Confusion set**: the eligible candidates whose score is within :data:`CONFUSION_MARGIN` =
    6 of the best's (strong evidence not reached), and those whose signatures are nearly
@@ -135,6 +138,7 @@ class Candidate:
     bic: float = math.inf
     wald: float = 0.0  # Wald statistic of the size against the null
     holdout_gain: float | None = None
+    holdout_sees: bool = True  # whether its predicted change on the holdout is visible at all
     status: str = "not refined"  # named, confused, rejected, weak, not refined
     reason: str = ""
 
@@ -251,7 +255,7 @@ class Discovery:
         lines = []
         if self.verdict == "named":
             tested = ("confirmed by the holdout" if self.holdout == "confirmed"
-                      else "untested: no holdout given")  # fmt: skip
+                      else "untested: no holdout that sees it")  # fmt: skip
             lines.append(f"named: {self.named_effect} {_sizes(self.parameters)} ({tested})")
         elif self.verdict == "confused":
             lines.append(f"cannot tell apart: {', '.join(self.confusion_set)} (scores within "
@@ -481,7 +485,7 @@ def judge(cands: Sequence[Candidate], none_bic: float, w: np.ndarray,
         elif c.wald <= threshold:
             c.status = "weak"
             c.reason = f"size not significantly nonzero (Wald {c.wald:.3g} <= {threshold:.3g})"
-        elif has_holdout and gain <= HOLDOUT_EVIDENCE:
+        elif has_holdout and gain <= HOLDOUT_EVIDENCE and c.holdout_sees:
             c.status = "rejected"
             c.reason = (
                 f"fits the training tests (BIC {evidence:.3g} below none) but makes the "
@@ -584,7 +588,7 @@ def discover(
         noise_floor={},
         runtime_s=0.0,
         verdict="none" if best is None else ("named" if len(group) == 1 else "confused"),
-        holdout="confirmed" if holdout and best is not None else "untested",
+        holdout="confirmed" if holdout and best is not None and best.holdout_sees else "untested",
         confusion_set=[c.effect for c in group],
         rejected=judgement.rejected,
         tests={"train": list(train), "holdout": list(holdout)},
@@ -653,8 +657,11 @@ def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candid
         _say(progress, f"holdout of {len(refined)}")
         h0, wh = hold.residuals([{}])[0], hold.noise_factors
         ev_h = Evidence(segments_of(hold), h0 * wh)
+        weights_h = ev_h.weights(h0 * wh)
         for c, r in zip(refined, hold.residuals([c.size for c in refined]), strict=True):
             c.holdout_gain = ev_h.deviance(h0 * wh) - ev_h.deviance(r * wh)
+            change = (r - h0) * wh
+            c.holdout_sees = float((change * weights_h) @ change) >= HOLDOUT_EVIDENCE
         evaluations += hold.evaluations
     judgement = judge(refined, none_bic, w, ev.weights(r0 * w), hold is not None)
     return judgement, evaluations
