@@ -106,7 +106,7 @@ NOISE_MARGIN = 1.1  # a gap at most this times the noise floor has nothing left 
 MANEUVERS: tuple[tuple[str, str | None, dict[str, Any]], ...] = (
     ("accel", None, {"speed": 12.0, "duration": 20.0}),
     ("brake", None, {"speed": 12.0}),
-    ("brake", None, {"speed": 12.0, "brake": 0.01, "duration": 15.0}),  # a coast-down
+    ("brake", None, {"speed": 12.0, "brake": 0.001, "duration": 15.0}),  # a coast-down
     ("skid-turn", None, {"duration": 6.0}),
     ("settle", None, {}),
     ("accel", "sandy-loam", {"speed": 8.0, "duration": 20.0}),

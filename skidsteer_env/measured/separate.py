@@ -103,10 +103,10 @@ TELLS_APART = {
     frozenset({"load", "spin"}): "a coast-down and the same run with a payload added (a "
     "load-proportional resistance grows with the load, a spin drag does not), or a wheel "
     "lifted clear of the ground and spun (a spin drag remains, a load resistance vanishes)",
-    frozenset({"load", "torque"}): "a coast-down (`brake` at brake=0.01: no drive torque, so a "
+    frozenset({"load", "torque"}): "a coast-down (`brake` at brake=0.001: no drive torque, so a "
     "torque-proportional loss vanishes while a load-proportional one remains) against a hard "
     "acceleration or a climb (torque high at the same load)",
-    frozenset({"spin", "torque"}): "a coast-down (`brake` at brake=0.01: a spin drag remains, "
+    frozenset({"spin", "torque"}): "a coast-down (`brake` at brake=0.001: a spin drag remains, "
     "a torque loss vanishes) against a hard acceleration or a climb",
     frozenset({"airspeed", "load"}): "a coast-down from high speed against one from low "
     "speed (drag falls with the square of the speed, a rolling resistance does not)",
