@@ -100,6 +100,17 @@ def test_a_holdout_the_effect_does_not_change_neither_confirms_nor_vetoes_it():
     assert not cands[0].holdout_sees and judgement.rejected == {}
 
 
+def test_a_shift_below_the_noise_in_every_channel_is_no_effect_however_many_samples():
+    """A channel at its noise floor with 4000 samples: a candidate shifting it by 0.2 sigma
+    wins a BIC of about 150, but no channel shows it above the noise."""
+    t = np.linspace(0.0, 10.0, 4000)
+    model = LinearModel({"tiny": np.ones_like(t)}, _data(0.2 * np.ones_like(t), 8))
+    cands = _candidates(["tiny"])
+    judgement, *_ = _search(model, None, cands, 12, None)
+    assert cands[0].refined and cands[0].visible < 1.0
+    assert judgement.confusion_set == [] and "below the noise" in cands[0].reason
+
+
 def test_a_small_share_of_a_large_structured_misfit_is_no_effect():
     """A clean twin whose replay misses one channel by 5 noise sigmas (a slow wander, as from an
     initial-state mismatch) while three sit at the noise: a candidate that takes 5% of the

@@ -39,10 +39,15 @@ Given measured tests (training, and optionally holdout) and a library of candida
    each entry near their start (a step of iteratively reweighted least squares).
 5. **Judge** each candidate (:func:`judge`). It is *eligible* when (a) its BIC is below that of
    ``none`` by more than :data:`NAME_EVIDENCE` = 10 ("very strong", Kass and Raftery, JASA 90
-   (1995) 773); (b) its size is significantly nonzero: the Wald statistic of its change from
+   (1995) 773); (b) it changes some channel of the training tests by at least its noise (RMS over
+   the test, :data:`VISIBLE_SIGMA`): a change no channel shows above its noise is not one a test
+   engineer could confirm, and below it the replay's own systematic errors (interpolation,
+   integration step) are of the same order, while a channel at its noise floor with hundreds
+   of samples would let a 0.15-sigma shift pass as "very strong" evidence; (c) its size is
+   significantly nonzero: the Wald statistic of its change from
    the null, with the information of the fit (Jacobian at the fit, each entry weighted as the
    deviance counts it there: its segment's n_eff / (n phi)), exceeds the chi-square quantile
-   of k degrees of freedom at 0.9973 (three sigma); (c) with holdout tests, it shrinks the
+   of k degrees of freedom at 0.9973 (three sigma); (d) with holdout tests, it shrinks the
    holdout: its holdout gain, the deviance of the holdout tests before less after with the
    training fit (nothing refitted), exceeds
    :data:`HOLDOUT_EVIDENCE` = 6 ("strong"). A candidate that makes the holdout worse, or
@@ -103,6 +108,7 @@ CONFUSION_MARGIN = 6.0  # scores within this of the best: "strong" evidence not 
 HOLDOUT_EVIDENCE = 6.0  # holdout gain (2 ln of the likelihood ratio) to confirm a name
 SIZE_CONFIDENCE = 0.9973  # Wald test of the size against the null: three sigma
 NOISE_MARGIN = 1.1  # a gap at most this times the noise floor has nothing left to explain
+VISIBLE_SIGMA = 1.0  # a named effect changes some channel by at least its noise (RMS)
 MANEUVERS: tuple[tuple[str, str | None, dict[str, Any]], ...] = (
     ("accel", None, {"speed": 12.0, "duration": 20.0}),
     ("brake", None, {"speed": 12.0}),
@@ -139,6 +145,7 @@ class Candidate:
     wald: float = 0.0  # Wald statistic of the size against the null
     holdout_gain: float | None = None
     holdout_sees: bool = True  # whether its predicted change on the holdout is visible at all
+    visible: float = math.inf  # its largest change on a training channel, RMS in noise sigmas
     status: str = "not refined"  # named, confused, rejected, weak, not refined
     reason: str = ""
 
@@ -355,6 +362,11 @@ class Evidence:
     def bic(self, res: np.ndarray, k: int) -> float:
         return self.deviance(res) + k * math.log(self.total)
 
+    def largest_rms(self, change: np.ndarray) -> float:
+        """The largest RMS of a change (noise units) over the segments."""
+        return max((float(np.sqrt(np.mean(change[s] ** 2))) for s in self.segments
+                    if s.stop > s.start), default=0.0)  # fmt: skip
+
     def weights(self, res: np.ndarray) -> np.ndarray:
         """Per residual entry, what a unit of chi2 there is worth in the deviance near ``res``
         (n_eff / (n phi) of its segment)."""
@@ -482,6 +494,10 @@ def judge(cands: Sequence[Candidate], none_bic: float, w: np.ndarray,
         gain = c.holdout_gain or 0.0
         if evidence <= NAME_EVIDENCE:
             c.status, c.reason = "weak", f"BIC only {evidence:.3g} below none"
+        elif c.visible < VISIBLE_SIGMA:
+            c.status = "weak"
+            c.reason = (f"its change is below the noise in every channel (at most "
+                        f"{c.visible:.2g} sigma RMS)")  # fmt: skip
         elif c.wald <= threshold:
             c.status = "weak"
             c.reason = f"size not significantly nonzero (Wald {c.wald:.3g} <= {threshold:.3g})"
@@ -651,6 +667,7 @@ def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candid
             c.chi2 = model.chi_square(c.residual)
             c.bic = ev.bic(c.residual * w, len(c.params))
             c.wald, c.se_u = _wald(c, ev.weights(c.residual * w))
+            c.visible = ev.largest_rms((c.residual - r0) * w)
     evaluations = model.evaluations
     refined = [c for c in cands if c.refined]
     if hold is not None and refined:
