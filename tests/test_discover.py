@@ -79,7 +79,7 @@ def test_a_hidden_payload_is_named_sized_added_and_the_holdout_gap_shrinks(tmp_p
     assert set(rows) == {"payload", "rolling_resistance", "drive_friction", "aero_drag"}
     assert rows["payload"]["selected"] and sum(c["selected"] for c in rows.values()) == 1
     assert set(rows["payload"]) >= {"effect", "parameters", "score", "train_gap_after",
-                                    "selected", "confounded_with"}  # fmt: skip
+                                    "selected", "status", "reason", "stderr"}  # fmt: skip
     patched = yaml.safe_load((out / "vehicle.yaml").read_text())
     assert patched["effects"]["payload"]["mass_kg"] == pytest.approx(
         report["parameters"]["effects.payload.mass_kg"]
