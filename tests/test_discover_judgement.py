@@ -155,3 +155,16 @@ def test_a_self_test_line_shows_the_hidden_and_fitted_sizes_and_counts_a_small_c
     assert "coefficient 0.03" in line and "coulomb_nm 61" in line and "80%" in line
     t.confounded_with = ["payload", "aero_drag", "rolling_resistance"]
     assert not t.correct  # a set of four is no answer
+
+
+def test_a_name_whose_holdout_gap_grows_is_withdrawn_saying_so():
+    from skidsteer_env.measured.discover import Discovery, _veto
+
+    best = _candidates(["drive_efficiency"])[0]
+    gap = {"train": {"before": 1.0, "after": 0.8}, "holdout": {"before": 0.370, "after": 0.516}}
+    found = Discovery("drive_efficiency", {"effects.drive_efficiency.size": 0.1}, [], None, None,
+                      [], gap, {}, 0.0, verdict="named", confusion_set=["drive_efficiency"])  # fmt: skip
+    assert _veto(found, best)
+    assert found.verdict == "none" and found.parameters == {} and found.vehicle is None
+    assert "0.37 -> 0.516" in found.rejected["drive_efficiency"]
+    assert any("rejected drive_efficiency" in line for line in found.summary())

@@ -66,7 +66,8 @@ Given measured tests (training, and optionally holdout) and a library of candida
    differ most (:mod:`.separate`), its predicted difference per channel, and the maneuvers that
    physics says tell their kinds of dependence apart (:func:`.separate.advice`).
 7. **Add it**: the vehicle with the named (or best-ranked) effect at its fitted size; the gap
-   before and after on the training and holdout tests. With no holdout the name is *untested*.
+   before and after on the training and holdout tests. With no holdout the name is *untested*;
+   should the holdout's headline gap grow with it, the name is withdrawn (rejected, saying so).
 """
 
 from __future__ import annotations
@@ -626,6 +627,8 @@ def discover(
         result.vehicle = with_overrides(base, result.parameters, source="discover")
     _say(progress, "gaps before and after")
     _before_after(result, base, result.parameters, model.baseline, hold)
+    if best is not None and _veto(result, best):
+        group, best = [], None
     result.candidates = [
         c.row(result.gap["train"]["after"] if c is best else None,
               dict(zip((p.key for p in c.params), _stderr(c), strict=True)),
@@ -634,6 +637,28 @@ def discover(
     ]  # fmt: skip
     result.runtime_s = clock.perf_counter() - started
     return result
+
+
+def _veto(result: Discovery, best: Candidate) -> bool:
+    """Withdraw the name when the holdout's gap (the headline, :mod:`.compare`) grows with it,
+    whatever the deviance said: the report then names none and says why."""
+    g = result.gap.get("holdout")
+    if g is None or g["after"] <= g["before"]:
+        return False
+    best.status = "rejected"
+    best.reason = f"the holdout gap grows with it, {g['before']:.4g} -> {g['after']:.4g}"
+    result.rejected[best.effect] = best.reason
+    result.named_effect, result.parameters, result.vehicle = "none", {}, None
+    result.verdict, result.holdout, result.confusion_set, result.confounded_with = (
+        "none", "untested", [], [])  # fmt: skip
+    result.separating_maneuver = result.separating_terrain = None
+    result.separating_params, result.separating_difference = {}, {}
+    result.maneuver_gaps, result.advice = {}, []
+    result.gap["holdout"]["after"] = g["before"]
+    result.gap["train"]["after"] = result.gap["train"]["before"]
+    result.comparisons = {k: {"before": v["before"], "after": v["before"]}
+                          for k, v in result.comparisons.items()}  # fmt: skip
+    return True
 
 
 def _stderr(c: Candidate) -> list[float]:
