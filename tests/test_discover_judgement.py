@@ -162,8 +162,9 @@ def test_a_name_whose_holdout_gap_grows_is_withdrawn_saying_so():
 
     best = _candidates(["drive_efficiency"])[0]
     gap = {"train": {"before": 1.0, "after": 0.8}, "holdout": {"before": 0.370, "after": 0.516}}
-    found = Discovery("drive_efficiency", {"effects.drive_efficiency.size": 0.1}, [], None, None,
-                      [], gap, {}, 0.0, verdict="named", confusion_set=["drive_efficiency"])  # fmt: skip
+    size = {"effects.drive_efficiency.size": 0.1}
+    found = Discovery("drive_efficiency", size, [], None, None, [], gap, {}, 0.0,
+                      verdict="named", confusion_set=["drive_efficiency"])  # fmt: skip
     assert _veto(found, best)
     assert found.verdict == "none" and found.parameters == {} and found.vehicle is None
     assert "0.37 -> 0.516" in found.rejected["drive_efficiency"]
