@@ -785,8 +785,11 @@ def _compare(args: argparse.Namespace) -> int:
 
         print(json.dumps(to_jsonable(result.to_dict())))
     else:
-        print(f"{test.name}: gap {result.gap:.4g} (noise floor {result.noise_floor:.4g}), "
-              f"{len(result.channels)} channels; report in {out}/")  # fmt: skip
+        worst = [n for n, m in result.worst_first()[:3] if m.significant]
+        print(f"{test.name}: chi2 {result.chi2:.4g} (noise floor {result.chi2_floor:.4g}); "
+              f"gap {result.gap:.4g} (noise floor {result.noise_floor:.4g}); "
+              f"{len(result.channels)} channels, beyond chance: {', '.join(worst) or 'none'}; "
+              f"report in {out}/")  # fmt: skip
     return 0
 
 

@@ -23,6 +23,21 @@ floor, its resolution and 1e-9 of its magnitude (a channel that hardly moves is 
 channels' noise over their scale, so a model that is right up to measurement noise has a gap
 at the noise floor. Yaw is compared as an angle (the residual wrapped to +-180 deg).
 
+The **headline** is a likelihood figure: per channel the residual over the channel's noise
+sigma (the estimated noise, at least the quantisation noise q / sqrt(12) of its resolution),
+its reduced chi-square ``chi2 = mean((r / sigma)^2)`` (1 for a model right up to white
+measurement noise), and their mean weighted by the information each channel carries, the
+Shannon information of a Gaussian channel per sample, ``0.5 log2(1 + s^2 / sigma^2)`` bits for
+a measured signal of variance ``s^2 + sigma^2`` (Shannon, Bell Syst. Tech. J. 27 (1948) 623,
+Sec. 25), times the test's weight: a channel that moves no more than its noise (y in a straight
+run) carries ~0 bits and cannot dominate, one that moves far above it (a motor torque, the
+distance run) carries many. Its **floor** is the same mean of ``(noise / sigma)^2``: 1 where the
+noise estimate is above the quantisation floor. With it, each channel's **effective samples**
+(the residual's lag-1 autocorrelation, :func:`.noise.effective_samples`) and an excess that is
+**significant** when its chi2 exceeds its floor by more than 3 standard errors of a chi-square
+of that many degrees of freedom, ``3 sqrt(2 / n_eff)`` (a residual that keeps structure has few
+independent samples, so chance stays plausible for longer).
+
 Targets (summary statistics of a channel over a window) give z-scores, (model - value) / sigma;
 a test with targets only has its gap as their root mean square and a noise floor of 1.
 
@@ -43,7 +58,7 @@ from typing import Any
 
 import numpy as np
 
-from skidsteer_env.measured.noise import noise_sigma
+from skidsteer_env.measured.noise import effective_samples, noise_sigma
 from skidsteer_env.measured.replay import Replay
 from skidsteer_env.measured.spec import MeasuredTest, Target
 from skidsteer_env.vehicle.wheels import WHEELS
@@ -60,6 +75,7 @@ DEFAULT_RESOLUTION: tuple[tuple[str, float], ...] = (
 # attitude quaternion components: 0.03 deg of attitude moves one by about half that in rad
 QUATERNION_RESOLUTION = 0.5 * 0.03 * math.pi / 180.0
 ISO_POINTS = 400
+SIGNIFICANT = 3.0  # standard errors of a channel's chi2 beyond its floor that are not chance
 REGRESSORS = ("speed", "acceleration", "yaw_rate", "wheel_torque", "wheel_load", "slip")
 
 
@@ -78,6 +94,16 @@ class ChannelMetrics:
     weight: float
     iso_18571: float | None = None
     resolution: float = 0.0
+    sigma: float = 0.0  # the likelihood's noise (module docstring), channel unit
+    chi2: float = 0.0  # reduced chi-square of the residual over sigma
+    information: float = 0.0  # bits per sample the channel carries (module docstring)
+    effective_samples: float = 0.0
+    significant: bool = False  # chi2 above its floor beyond chance
+
+    @property
+    def floor(self) -> float:
+        """The chi2 of a model right up to the measurement's noise."""
+        return (self.noise / self.sigma) ** 2 if self.sigma > 0.0 else 1.0
 
 
 @dataclass
@@ -88,6 +114,8 @@ class Comparison:
     gap: float
     noise_floor: float
     channels: dict[str, ChannelMetrics]
+    chi2: float = math.nan  # the headline (module docstring)
+    chi2_floor: float = math.nan
     targets: list[dict[str, Any]] = field(default_factory=list)
     target_gap: float | None = None
     windows: list[dict[str, Any]] = field(default_factory=list)
@@ -99,15 +127,37 @@ class Comparison:
     def to_dict(self) -> dict[str, Any]:
         return {
             "test": self.test,
+            "chi2": self.chi2,
+            "chi2_floor": self.chi2_floor,
             "gap": self.gap,
             "noise_floor": self.noise_floor,
             "target_gap": self.target_gap,
-            "channels": {n: vars(m) for n, m in self.channels.items()},
+            "channels": {n: vars(m) | {"floor": m.floor} for n, m in self.worst_first()},
             "targets": self.targets,
             "windows": self.windows,
             "signatures": self.signatures,
             "unknown_columns": self.unknown_columns,
         }
+
+    def worst_first(self) -> list[tuple[str, ChannelMetrics]]:
+        """The channels by their share of the headline's excess over its floor, largest first
+        (then by chi2)."""
+        return sorted(self.channels.items(), key=lambda kv: (-_excess(kv[1]), -kv[1].chi2))
+
+
+def _excess(m: ChannelMetrics) -> float:
+    return m.weight * m.information * max(m.chi2 - m.floor, 0.0)
+
+
+def information_bits(measured: np.ndarray, sigma: float) -> float:
+    """Shannon information per sample of a channel measured with noise ``sigma`` (module
+    docstring): 0.5 log2(1 + signal variance / sigma^2), the signal variance being the
+    measured variance less sigma^2."""
+    v = measured[np.isfinite(measured)]
+    if len(v) < 2 or sigma <= 0.0:
+        return 0.0
+    signal = max(float(np.var(v)) - sigma * sigma, 0.0)
+    return 0.5 * math.log2(1.0 + signal / (sigma * sigma))
 
 
 def residual(name: str, model: np.ndarray, measured: np.ndarray) -> np.ndarray:
@@ -174,6 +224,10 @@ def compare(test: MeasuredTest, rep: Replay, iso: bool = True) -> Comparison:
         scale = channel_scale(meas, noise, q)
         rr = r[ok]
         corr = _correlation(model[name][ok], meas[ok])
+        sigma = max(noise, q / math.sqrt(12.0), 1e-12 * scale)
+        n_eff = effective_samples(rr)
+        chi2 = float(np.mean((rr / sigma) ** 2))
+        floor = (noise / sigma) ** 2
         metrics[name] = ChannelMetrics(
             name,
             int(ok.sum()),
@@ -185,19 +239,29 @@ def compare(test: MeasuredTest, rep: Replay, iso: bool = True) -> Comparison:
             noise,
             float(weights.get(name, 1.0)),
             resolution=q,
+            sigma=sigma,
+            chi2=chi2,
+            information=information_bits(meas, sigma),
+            effective_samples=n_eff,
+            significant=bool(chi2 - floor > SIGNIFICANT * math.sqrt(2.0 / n_eff)),
         )
         normalised[name] = np.where(ok, r / scale, np.nan)
     if iso and metrics:
         _iso_ratings(metrics, test, model, t)
     gap, floor = _gap(metrics)
+    chi2, chi2_floor = _headline(metrics)
     targets, target_gap = _targets(test, rep)
     if not metrics:
         gap, floor = (target_gap if target_gap is not None else math.nan), 1.0
+        chi2 = target_gap**2 if target_gap is not None else math.nan
+        chi2_floor = 1.0
     return Comparison(
         test=test.name,
         gap=gap,
         noise_floor=floor,
         channels=metrics,
+        chi2=chi2,
+        chi2_floor=chi2_floor,
         targets=targets,
         target_gap=target_gap,
         windows=_worst_windows(t, normalised, metrics),
@@ -231,6 +295,17 @@ def _gap(metrics: dict[str, ChannelMetrics]) -> tuple[float, float]:
         float(np.sqrt(np.sum(w * nrmse**2) / w.sum())),
         float(np.sqrt(np.sum(w * noise**2) / w.sum())),
     )
+
+
+def _headline(metrics: dict[str, ChannelMetrics]) -> tuple[float, float]:
+    """(chi2, its floor): the channels' reduced chi-squares and floors, weighted by their
+    information times their weight (module docstring); NaN when no channel carries any."""
+    w = np.array([m.weight * m.information for m in metrics.values()])
+    if not len(w) or w.sum() <= 0.0:
+        return math.nan, math.nan
+    chi2 = np.array([m.chi2 for m in metrics.values()])
+    floor = np.array([m.floor for m in metrics.values()])
+    return float(np.sum(w * chi2) / w.sum()), float(np.sum(w * floor) / w.sum())
 
 
 def _targets(test: MeasuredTest, rep: Replay) -> tuple[list[dict[str, Any]], float | None]:

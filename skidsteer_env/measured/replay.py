@@ -25,6 +25,7 @@ import pybullet as pb
 
 from skidsteer_env.config import SimConfig, VehicleConfig, load_vehicle, with_overrides
 from skidsteer_env.measured.commands import BRAKE, KINDS, decode
+from skidsteer_env.measured.noise import noise_sigma
 from skidsteer_env.measured.spec import MeasuredTest, check_channels, command_samples
 from skidsteer_env.sim import Simulator
 from skidsteer_env.vehicle.drive import DriveCommand
@@ -76,30 +77,78 @@ def _terrain(test: MeasuredTest):
     return course_terrain(course, None), course
 
 
-def _first(test: MeasuredTest, name: str) -> float | None:
+START_WINDOWS_S = (0.15, 0.3, 0.6, 1.2, 2.4)  # windows the start state is estimated over
+START_SAMPLES = 4  # fewer valid samples in the shortest window: the first sample itself
+ICI_GAMMA = 2.0  # confidence intervals of the ICI rule, in standard errors
+# m/s: a start speed estimate within this (or 3 of its errors) of 0 is a start at rest, settled
+# as the test says (a convex onset of speed biases a line's intercept by a few cm/s; a test that
+# starts creeping states its initial speed)
+REST_SPEED = 0.1
+
+
+def _first(test: MeasuredTest, name: str) -> tuple[float, float] | None:
+    """(value at time 0, its standard error) of channel ``name``: the intercept at 0 of a
+    straight-line least-squares fit over the channel's first samples, over the longest window
+    of :data:`START_WINDOWS_S` the intersection of confidence intervals rule accepts (every
+    shorter window's estimate within ``ICI_GAMMA`` errors of a common value: Goldenshluger and
+    Nemirovski, Math. Methods Statist. 6 (1997) 135; Katkovnik, IEEE Trans. Signal Process.
+    47 (1999) 2567). One noisy first sample of yaw is off by its noise, which a straight run
+    turns into a growing lateral offset; a long window averages a steady heading, a short one
+    follows a start that accelerates. Fewer than :data:`START_SAMPLES`: the first sample."""
     values = test.columns.get(name)
     if values is None:
         return None
-    ok = np.flatnonzero(np.isfinite(values))
-    return float(values[ok[0]]) if ok.size else None
+    ok = np.isfinite(values)
+    t, v = test.time[ok], values[ok]
+    if not len(v):
+        return None
+    if name == "yaw_deg":  # fitted unwrapped, reported wrapped
+        v = np.degrees(np.unwrap(np.radians(v)))
+    if (t <= t[0] + START_WINDOWS_S[0]).sum() < START_SAMPLES:
+        return float(v[0]), 0.0
+    sigma = noise_sigma(t[t <= t[0] + START_WINDOWS_S[-1]], v[t <= t[0] + START_WINDOWS_S[-1]])
+    lo, hi, best = -math.inf, math.inf, None
+    for width in START_WINDOWS_S:
+        sel = t <= t[0] + width
+        a = np.column_stack([np.ones(sel.sum()), t[sel]])
+        coef, *_ = np.linalg.lstsq(a, v[sel], rcond=None)
+        err = sigma * math.sqrt(float(np.linalg.pinv(a.T @ a)[0, 0]))
+        lo, hi = max(lo, coef[0] - ICI_GAMMA * err), min(hi, coef[0] + ICI_GAMMA * err)
+        if lo > hi and best is not None:
+            break
+        best = (float(coef[0]), err)
+    value, err = best
+    if name == "yaw_deg":
+        value = (value + 180.0) % 360.0 - 180.0
+    return value, err
+
+
+def _start_value(test: MeasuredTest, name: str, default: float) -> float:
+    est = _first(test, name)
+    return default if est is None else est[0]
 
 
 def _start(test: MeasuredTest, course) -> tuple[float, float, float, float]:
     """(x, y, yaw rad, speed) at time 0: the test's ``initial``, else the course start (at
-    ``start_m``) or the test's first samples (``x_m``, ``y_m``, ``yaw_deg``, ``vx_m_s``), else
-    the origin at rest."""
+    ``start_m``) or the test's first samples (``x_m``, ``y_m``, ``yaw_deg``, ``vx_m_s``: each
+    fitted over its first samples and extrapolated to 0, :func:`_first`; a speed within its
+    error or :data:`REST_SPEED` of 0 is a start at rest), else the origin at rest."""
     init = test.spec.initial
     if course is not None:
         s = test.spec.course_ref.start_m
         x, y = (float(v) for v in course.path.point_at(s))
         yaw = course.path.heading_at(s)
     else:
-        x, y = _first(test, "x_m") or 0.0, _first(test, "y_m") or 0.0
-        yaw = math.radians(_first(test, "yaw_deg") or 0.0)
+        x, y = _start_value(test, "x_m", 0.0), _start_value(test, "y_m", 0.0)
+        yaw = math.radians(_start_value(test, "yaw_deg", 0.0))
     x = x if init.x is None else init.x
     y = y if init.y is None else init.y
     yaw = yaw if init.yaw_deg is None else math.radians(init.yaw_deg)
-    speed = init.speed if init.speed is not None else _first(test, "vx_m_s") or 0.0
+    if init.speed is not None:
+        speed = init.speed
+    else:
+        est = _first(test, "vx_m_s")
+        speed = 0.0 if est is None or abs(est[0]) <= max(3.0 * est[1], REST_SPEED) else est[0]
     return float(x), float(y), float(yaw), float(speed)
 
 

@@ -67,8 +67,14 @@ def _fmt(v: Any) -> str:
 def markdown(c: Comparison) -> str:
     """The comparison of one test for a person."""
     lines = [f"# {c.test}: model against measurement", ""]
-    lines.append(f"- gap (weighted RMS of normalised RMSE): **{_fmt(c.gap)}**")
-    lines.append(f"- noise floor of the measurement (same normalisation): {_fmt(c.noise_floor)}")
+    lines.append(
+        f"- headline: chi2 per degree of freedom **{_fmt(c.chi2)}** against the noise floor's "
+        f"{_fmt(c.chi2_floor)} (each channel's residual over its noise, weighted by the bits "
+        "it carries; 1 = a model right up to measurement noise)"
+    )
+    lines.append(
+        f"- gap (weighted RMS of normalised RMSE): {_fmt(c.gap)}, noise floor {_fmt(c.noise_floor)}"
+    )
     if c.target_gap is not None:
         lines.append(f"- targets: RMS z-score {_fmt(c.target_gap)}")
     if c.unknown_columns:
@@ -78,12 +84,17 @@ def markdown(c: Comparison) -> str:
     if c.channels:
         lines += [
             "",
-            "| channel | unit | samples | bias | RMSE | NRMSE | corr | noise | ISO 18571 |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "Channels, worst first (share of the headline's excess over its floor):",
+            "",
+            "| channel | unit | samples | chi2 | floor | bits | n_eff | beyond chance | bias "
+            "| RMSE | NRMSE | corr | noise | ISO 18571 |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
-        for m in sorted(c.channels.values(), key=lambda m: -m.nrmse):
+        for _, m in c.worst_first():
             lines.append(
-                f"| {m.name} | {unit_of(m.name)} | {m.samples} | {_fmt(m.bias)} | {_fmt(m.rmse)}"
+                f"| {m.name} | {unit_of(m.name)} | {m.samples} | {_fmt(m.chi2)} | {_fmt(m.floor)}"
+                f" | {_fmt(m.information)} | {_fmt(m.effective_samples)}"
+                f" | {'yes' if m.significant else 'no'} | {_fmt(m.bias)} | {_fmt(m.rmse)}"
                 f" | {_fmt(m.nrmse)} | {_fmt(m.correlation)} | {_fmt(m.noise)}"
                 f" | {_fmt(m.iso_18571)} |"
             )
@@ -140,15 +151,19 @@ def plot_comparison(test: MeasuredTest, rep: Replay, c: Comparison, out: Path) -
                 row[0].plot(rep.time[ok], meas[ok], ".", ms=2, color="0.3", label="measured")
                 row[0].plot(rep.time, rep.signals[name], color="C0", lw=1.2, label="model")
                 row[0].set_ylabel(f"{name} ({unit})", fontsize=8)
+                m = c.channels[name]
+                row[0].set_title(f"chi2 {m.chi2:.3g}, {m.information:.2g} bits", fontsize=8)
                 res = c.residuals[name] * c.channels[name].scale
                 row[1].plot(rep.time[ok], res[ok], color="C3", lw=0.8)
                 row[1].axhline(0.0, color="0.6", lw=0.6)
+                for band in (-2.0 * m.sigma, 2.0 * m.sigma):  # the noise's 95% band
+                    row[1].axhline(band, color="0.6", lw=0.6, ls="--")
                 row[1].set_ylabel(f"model - measured ({unit})", fontsize=8)
             axes[0, 0].legend(fontsize=8)
             axes[-1, 0].set_xlabel("time (s)")
             axes[-1, 1].set_xlabel("time (s)")
             suffix = f"_{k // PER_FIGURE + 1}" if len(names) > PER_FIGURE else ""
-            fig.suptitle(f"{c.test}: {group}{suffix} (gap {c.gap:.3g})")
+            fig.suptitle(f"{c.test}: {group}{suffix} (chi2 {c.chi2:.3g}, floor {c.chi2_floor:.3g})")
             path = out / f"compare_{group}{suffix}.png"
             save_figure(fig, path)
             paths.append(path)
