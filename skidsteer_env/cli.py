@@ -876,9 +876,18 @@ def _calibrate(args: argparse.Namespace) -> int:
         print(json.dumps(to_jsonable(result.to_dict())))
         return 0
     for key, value in result.parameters.items():
-        print(f"  {key:40s} {value:12.6g} +- {result.stderr[key]:.3g}")
+        lo, hi = result.interval[key]
+        print(f"  {key:40s} {value:12.6g} +- {result.stderr[key]:.3g}  95%: [{lo:.6g}, {hi:.6g}]")
+        for name, t in result.per_test.get(key, {}).items():
+            print(f"    {name} alone: {t['value']:.6g} +- {t['stderr']:.3g}")
+        if key in result.consistency:
+            c = result.consistency[key]
+            print(f"    tests agree? Cochran Q {c['q']:.3g} on {c['dof']} dof, p = {c['p']:.2g}")
     for name, g in result.gap.items():
-        print(f"  gap {name}: {g['before']:.4g} -> {g['after']:.4g}")
+        x = result.chi2[name]
+        print(f"  {name}: chi2 {x['before']:.4g} -> {x['after']:.4g} (floor {x['floor']:.3g}), "
+              f"gap {g['before']:.4g} -> {g['after']:.4g}")  # fmt: skip
+    print(f"  {result.verdict}")
     print(f"{result.evaluations} model evaluations, {result.runtime_s:.1f} s; results in {out}/")
     return 0
 

@@ -29,8 +29,11 @@ forces after every step, so they are applied after the model's own loads, before
 The logger samples at an odd, jittered rate, adds Gaussian noise per channel
 (:data:`NOISE`, times ``noise``), drops ~1% of the cells, logs only what a test vehicle logs
 (:data:`LOGGED`) and the commands at the times the controller changed them. The vehicle starts
-at rest at an arbitrary pose (``start``) after a brakes-on settle of 2 s; the test says only
-``settle: true``, so its initial pose comes from the data.
+at rest at an arbitrary pose (``start``) after a brakes-on settle of 4 s; the test says only
+``settle: true``, so its initial pose comes from the data. The field vehicle's drive takes a
+wheel creeping against its request (slower than :data:`CREEP_RAD_S`) as standing: the model's
+power system takes that request as braking, and with its regeneration faded its friction brake
+then holds the wheel for good (a rear payload's pitch on brake release does it).
 
 The public names (:func:`make_field_test`, :data:`MANEUVERS`, :data:`HIDDEN_EFFECTS`) are
 shared with other tests; keep them stable.
@@ -53,8 +56,9 @@ from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.vehicle.wheels import WHEELS
 
 CONTROL_HZ = 25.0  # the drive controller's update rate (commands held between updates)
-SETTLE_S = 2.0  # brakes-on rest before the logger's time 0
+SETTLE_S = 4.0  # brakes-on rest before the logger's time 0 (the bounce has died out)
 AIR_DENSITY = 1.2  # kg/m^3
+CREEP_RAD_S = 1e-2  # wheel rad/s (module docstring)
 HIDDEN_EFFECTS = (
     "rolling_resistance",
     "drive_friction",
@@ -207,7 +211,16 @@ def _at(rec: dict[str, np.ndarray], times: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def _hook(sim: Simulator, hidden: dict[str, Any]) -> None:
-    """Add the hidden forces after the model's own loads, every substep (module docstring)."""
+    """Add the hidden forces after the model's own loads, every substep, and the drive's creep
+    rule (module docstring)."""
+    if sim.power is not None:
+        step = sim.power.step
+
+        def drive(request: np.ndarray, speed: np.ndarray, dt: float):
+            creeping = (np.abs(speed) < CREEP_RAD_S) & (request * speed < 0.0)
+            return step(request, np.where(creeping, 0.0, speed), dt)
+
+        sim.power.step = drive
     forces = [f for f in (_wheel_forces(sim, hidden), _drag(sim, hidden)) if f is not None]
     torques = _friction(sim, hidden)
     if torques is not None:

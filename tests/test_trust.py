@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 from fieldlab import make_field_test
 
+from skidsteer_env.config import load_vehicle
 from skidsteer_env.measured.compare import compare
 from skidsteer_env.measured.replay import replay
 from skidsteer_env.measured.spec import load_test
@@ -45,3 +46,44 @@ def test_a_hidden_rolling_resistance_moves_the_headline(accel):
     assert rolling.chi2 >= 2.0 * clean.chi2
     worst = [n for n, m in rolling.worst_first()[:6] if m.significant]
     assert any(n.startswith(("motor_", "x_m", "vx_m_s", "ax_")) for n in worst)
+
+
+SHORT_S = 3.0  # calibration tests: the start of an accel-coast and of a skid turn
+PAYLOAD = {"mass_kg": 1100.0, "x_m": -0.8, "y_m": 0.0, "z_m": 0.5}  # behind and above the CG
+
+
+def _two_tests(root: Path, hidden: dict) -> list:
+    return [
+        load_test(make_field_test(root / m, m, hidden, seed=30 + k, duration_s=SHORT_S))
+        for k, m in enumerate(("accel_coast", "skid_turn"))
+    ]
+
+
+def _mass_fit(tests):
+    from skidsteer_env.measured.calibrate import calibrate, parse_parameters
+
+    params = parse_parameters("chassis.mass=6000:11000", load_vehicle("prototype"))
+    return calibrate(tests, params, jobs=2, max_evaluations=20)
+
+
+def test_a_fit_the_model_cannot_represent_says_so_or_holds_the_truth(tmp_path):
+    """A payload behind and above the CG, fitted as chassis mass: the CG shift the model cannot
+    represent must widen the interval over the truth or make the report say so."""
+    cal = _mass_fit(_two_tests(tmp_path, {"payload": PAYLOAD}))
+    truth = load_vehicle("prototype").chassis.mass + PAYLOAD["mass_kg"]
+    lo, hi = cal.interval["chassis.mass"]
+    assert (lo <= truth <= hi) or not cal.represents_data
+    if not cal.represents_data:
+        assert "CANNOT REPRESENT" in cal.verdict
+    assert set(cal.per_test["chassis.mass"]) == {"accel_coast-30", "skid_turn-31"}
+
+
+def test_tests_that_agree_give_a_statistical_interval_around_the_truth(tmp_path):
+    """A mass the test does not state (an untold parameter, nothing the model lacks): each test
+    alone agrees, no residual keeps structure, and the interval holds the truth."""
+    cal = _mass_fit(_two_tests(tmp_path, {"overrides": {"chassis.mass": 8300.0}}))
+    assert cal.represents_data, cal.verdict
+    assert cal.consistency["chassis.mass"]["p"] >= 0.01
+    lo, hi = cal.interval["chassis.mass"]
+    assert lo <= 8300.0 <= hi
+    assert hi - lo < 400.0  # an interval, not the whole bound box

@@ -51,3 +51,20 @@ def effective_samples(residual: np.ndarray) -> float:
     n = int(np.isfinite(residual).sum())
     rho = max(lag_one_autocorrelation(residual), 0.0)
     return max(1.0, n * (1.0 - rho) / (1.0 + rho))
+
+
+def runs_z(residual: np.ndarray) -> float:
+    """Wald-Wolfowitz runs test on the signs of a residual sequence (NaN and zeros skipped):
+    (runs - expected) / sd (Wald and Wolfowitz, Ann. Math. Statist. 11 (1940) 147). About
+    N(0, 1) for white residuals; strongly negative (few, long runs) for a residual that keeps
+    structure, a model error; 0 with fewer than 2 of either sign."""
+    r = residual[np.isfinite(residual) & (residual != 0.0)]
+    pos = r > 0.0
+    n1, n2 = int(pos.sum()), int((~pos).sum())
+    n = n1 + n2
+    if n1 < 2 or n2 < 2:
+        return 0.0
+    runs = 1 + int(np.count_nonzero(pos[1:] != pos[:-1]))
+    mean = 2.0 * n1 * n2 / n + 1.0
+    var = 2.0 * n1 * n2 * (2.0 * n1 * n2 - n) / (n * n * (n - 1.0))
+    return float((runs - mean) / np.sqrt(var)) if var > 0.0 else 0.0

@@ -6,7 +6,8 @@ The test's commands are held between their samples (or interpolated linearly, as
 (every substep of its duration when the test has only targets) and interpolated linearly onto
 the test's own time base, so model and measurement are compared sample by sample. Before time 0
 the vehicle is placed as the test says: its initial pose and speed (held for ``hold_s`` by the
-wheel-speed loops), dropped by ``drop_m``, or settled with its brakes on.
+wheel-speed loops), dropped by ``drop_m``, or settled with its brakes on (for ``settle: true``,
+a stated duration's absence, until the chassis is still).
 
 A project run replayed against its own recording reproduces it to the last bit of its recorded
 commands (every run records each command change with its exact values).
@@ -248,6 +249,28 @@ def _place(sim: Simulator, test: MeasuredTest, course) -> None:
     settle = test.spec.settle_spec
     if settle is not None and speed == 0.0 and init.drop_m == 0.0:
         sim.settle(settle.duration_s, settle.brake_nm)
+        if test.spec.settle is True:  # no duration stated: a vehicle standing still
+            _settle_until_still(sim, settle.duration_s)
+
+
+# a test that says only ``settle: true`` started from a vehicle at rest: the prototype's bounce
+# on its struts takes 2-3 s to die out, so its settling goes on past the default second until
+# the chassis moves slower than these (or for SETTLE_MAX_S in all)
+STILL_SPEED = 2e-3  # m/s, chassis
+STILL_ARM_RATE = 3e-3  # rad/s, every roadarm
+SETTLE_CHUNK_S = 0.25
+SETTLE_MAX_S = 5.0
+
+
+def _settle_until_still(sim: Simulator, done_s: float) -> None:
+    while done_s < SETTLE_MAX_S:
+        s = sim.state
+        if np.linalg.norm(s.velocity_body) < STILL_SPEED and np.all(
+            np.abs(s.arm_rate) < STILL_ARM_RATE
+        ):
+            return
+        sim.settle(SETTLE_CHUNK_S)
+        done_s += SETTLE_CHUNK_S
 
 
 def _resample(rec: dict[str, np.ndarray], times: np.ndarray) -> dict[str, np.ndarray]:

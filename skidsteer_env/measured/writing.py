@@ -8,7 +8,7 @@ from pathlib import Path
 import yaml
 
 from skidsteer_env.io import atomic_path, save_figure, write_csv, write_json
-from skidsteer_env.measured.calibrate import Calibration
+from skidsteer_env.measured.calibrate import Calibration, trust_lines
 from skidsteer_env.measured.commands import COMMAND_CHANNELS, EXACT_COLUMNS
 from skidsteer_env.measured.replay import Replay
 from skidsteer_env.measured.spec import SIGNALS_FILE, TEST_FILE
@@ -59,10 +59,15 @@ def write_calibration(out: Path, cal: Calibration) -> Path:
     with atomic_path(out / "vehicle.yaml") as tmp:
         tmp.write_text(vehicle_yaml(cal.vehicle, header))
     write_json(out / "report.json", cal.to_dict())
-    lines = ["# Calibration", "", "| parameter | value | stderr | bounds |", "|---|---|---|---|"]
+    lines = ["# Calibration", "", f"**{cal.verdict}**", ""]
+    lines += ["| parameter | value | stderr | 95% interval | bounds |", "|---|---|---|---|---|"]
     for k, v in cal.parameters.items():
         lo, hi = cal.bounds[k]
-        lines.append(f"| {k} | {v:.6g} | {cal.stderr[k]:.3g} | [{lo:g}, {hi:g}] |")
+        a, b = cal.interval[k]
+        lines.append(
+            f"| {k} | {v:.6g} | {cal.stderr[k]:.3g} | [{a:.6g}, {b:.6g}] | [{lo:g}, {hi:g}] |"
+        )
+    lines += trust_lines(cal)
     lines += [
         "",
         "Correlations:",
