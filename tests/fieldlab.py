@@ -29,11 +29,14 @@ forces after every step, so they are applied after the model's own loads, before
 The logger samples at an odd, jittered rate, adds Gaussian noise per channel
 (:data:`NOISE`, times ``noise``), drops ~1% of the cells, logs only what a test vehicle logs
 (:data:`LOGGED`) and the commands at the times the controller changed them. The vehicle starts
-at rest at an arbitrary pose (``start``) after a brakes-on settle of 4 s; the test says only
-``settle: true``, so its initial pose comes from the data. The field vehicle's drive takes a
-wheel creeping against its request (slower than :data:`CREEP_RAD_S`) as standing: the model's
-power system takes that request as braking, and with its regeneration faded its friction brake
-then holds the wheel for good (a rear payload's pitch on brake release does it).
+at rest at an arbitrary pose (``start``) after a brakes-on settle until it stands still; the
+test says only ``settle: true``, so its initial pose comes from the data.
+
+``standing_drive`` (bool; on by default with a ``payload``): the field drive takes a wheel
+creeping against its request (slower than :data:`CREEP_RAD_S`) as standing. The model's power
+system takes such a request as braking, and with its regeneration faded its friction brake
+holds the wheel; a rear payload's pitch on brake release locks its rear wheels for good that
+way, and a skid turn's start differs for a moment (its clean twin 1.6 instead of 1.1).
 
 The public names (:func:`make_field_test`, :data:`MANEUVERS`, :data:`HIDDEN_EFFECTS`) are
 shared with other tests; keep them stable.
@@ -56,7 +59,11 @@ from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.vehicle.wheels import WHEELS
 
 CONTROL_HZ = 25.0  # the drive controller's update rate (commands held between updates)
-SETTLE_S = 4.0  # brakes-on rest before the logger's time 0 (the bounce has died out)
+# brakes-on rest before the logger's time 0: at least SETTLE_S, then until the chassis stands
+# still (the bounce on the struts takes 2-3 s), as a test engineer waits before starting
+SETTLE_S = 1.0
+STILL_SPEED = 2e-3  # m/s
+SETTLE_MAX_S = 5.0
 AIR_DENSITY = 1.2  # kg/m^3
 CREEP_RAD_S = 1e-2  # wheel rad/s (module docstring)
 HIDDEN_EFFECTS = (
@@ -66,6 +73,7 @@ HIDDEN_EFFECTS = (
     "aero_drag",
     "payload",
     "overrides",
+    "standing_drive",
 )
 # per-channel noise sigma at noise=1 (the channel's unit): GNSS/INS and drive/BMS estimates
 NOISE: dict[str, float] = {
@@ -182,7 +190,7 @@ def _run(vehicle, terrain, hidden, plan, duration, times, start):
         sim.reset(x=x, y=y, yaw=math.radians(yaw))
         if payload is not None:
             payload.place()
-        sim.settle(SETTLE_S)
+        _stand_still(sim)
         dt, n = sim.dt, int(round(duration / sim.dt))
         k = np.floor(times / dt + 1e-9).astype(np.int64)
         record = set(np.clip(np.concatenate([k, k + 1]), 1, n).tolist())
@@ -202,6 +210,20 @@ def _run(vehicle, terrain, hidden, plan, duration, times, start):
     return _at(rec, times), log
 
 
+def _stand_still(sim: Simulator) -> None:
+    """Brakes on for SETTLE_S, then in quarter seconds until the chassis and roadarms are
+    still (or SETTLE_MAX_S)."""
+    sim.settle(SETTLE_S)
+    done = SETTLE_S
+    while done < SETTLE_MAX_S:
+        s = sim.state
+        arms = float(np.max(np.abs(s.arm_rate)))
+        if np.linalg.norm(s.velocity_body) < STILL_SPEED and arms < 1.5 * STILL_SPEED:
+            return
+        sim.settle(0.25)
+        done += 0.25
+
+
 def _at(rec: dict[str, np.ndarray], times: np.ndarray) -> dict[str, np.ndarray]:
     """The logged channels linearly interpolated at ``times`` (yaw through its unwrapped twin)."""
     t = rec["time_s"]
@@ -211,9 +233,9 @@ def _at(rec: dict[str, np.ndarray], times: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def _hook(sim: Simulator, hidden: dict[str, Any]) -> None:
-    """Add the hidden forces after the model's own loads, every substep, and the drive's creep
-    rule (module docstring)."""
-    if sim.power is not None:
+    """Add the hidden forces after the model's own loads, every substep, and the standing drive
+    (module docstring)."""
+    if sim.power is not None and hidden.get("standing_drive", "payload" in hidden):
         step = sim.power.step
 
         def drive(request: np.ndarray, speed: np.ndarray, dt: float):

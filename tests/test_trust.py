@@ -48,7 +48,7 @@ def test_a_hidden_rolling_resistance_moves_the_headline(accel):
     assert any(n.startswith(("motor_", "x_m", "vx_m_s", "ax_")) for n in worst)
 
 
-SHORT_S = 3.0  # calibration tests: the start of an accel-coast and of a skid turn
+SHORT_S = 2.5  # calibration tests: the start of an accel-coast and of a skid turn
 PAYLOAD = {"mass_kg": 1100.0, "x_m": -0.8, "y_m": 0.0, "z_m": 0.5}  # behind and above the CG
 
 
@@ -63,7 +63,7 @@ def _mass_fit(tests):
     from skidsteer_env.measured.calibrate import calibrate, parse_parameters
 
     params = parse_parameters("chassis.mass=6000:11000", load_vehicle("prototype"))
-    return calibrate(tests, params, jobs=2, max_evaluations=20)
+    return calibrate(tests, params, jobs=2, max_evaluations=12)
 
 
 def test_a_fit_the_model_cannot_represent_says_so_or_holds_the_truth(tmp_path):

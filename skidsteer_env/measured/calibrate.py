@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 import time as clock
 from collections.abc import Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -546,14 +546,19 @@ def trust_lines(cal: Calibration) -> list[str]:
 
 
 def _per_test_fits(model: ResidualModel, params: list[Parameter], joint: Fit):
-    """Per test: ((values, stderr), evaluations) of its own fit from the joint solution."""
-    out = []
-    for i in range(len(model.tests)):
+    """Per test: ((values, stderr), evaluations) of its own fit from the joint solution (the
+    tests' fits side by side, each feeding the process pool its replays)."""
+
+    def one(i: int):
         sub = model.subset(i)
         f = fit(sub, params, joint.u, PER_TEST_EVALUATIONS)
         stderr, _, _ = _uncertainty(params, f, sub)
-        out.append(((f.values, stderr), sub.evaluations))
-    return out
+        return (f.values, stderr), sub.evaluations
+
+    if model.pool is None:  # replays in this process: one at a time
+        return [one(i) for i in range(len(model.tests))]
+    with ThreadPoolExecutor(max_workers=len(model.tests)) as threads:
+        return list(threads.map(one, range(len(model.tests))))
 
 
 def _consistency(params: list[Parameter], per_test, tests) -> dict[str, dict[str, float]]:
