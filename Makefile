@@ -31,8 +31,9 @@ lint: venv
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
+# the suite over every core (pytest-xdist): each test runs in a worker process of its own
 test: lint $(VENV)/.installed-train
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto
 
 clean:
 	rm -rf $(VENV) runs

@@ -235,6 +235,9 @@ def _at(rec: dict[str, np.ndarray], times: np.ndarray) -> dict[str, np.ndarray]:
 def _hook(sim: Simulator, hidden: dict[str, Any]) -> None:
     """Add the hidden forces after the model's own loads, every substep, and the standing drive
     (module docstring)."""
+    # the field vehicle runs its force elements one by one (the simulator's element loop, bit
+    # for bit its compiled core step): the hooks below wrap the elements' calls
+    sim._core = None
     if sim.power is not None and hidden.get("standing_drive", "payload" in hidden):
         step = sim.power.step
 

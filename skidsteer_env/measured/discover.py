@@ -103,6 +103,9 @@ from skidsteer_env.measured.spec import MeasuredTest
 SCREEN_STEPS = (0.125, 0.5)
 REFINE_BEST = 3
 REFINE_WITHIN = 6.0  # also refine candidates whose promise is within this of the best's
+# ... or within this factor of it: a screen misjudges a nonlinear effect (a wheel radius) by far
+# more than 6, and the refinement is where it is judged
+REFINE_FACTOR = 2.0
 REFINE_XTOL = 1e-4  # sizes to 1e-4 of their range: enough to name and add an effect
 NAME_EVIDENCE = 10.0  # BIC below "none" by more than this ("very strong", Kass-Raftery)
 CONFUSION_MARGIN = 6.0  # scores within this of the best: "strong" evidence not reached
@@ -422,15 +425,31 @@ def _refine(model: ResidualModel, ev: Evidence, cands: list[Candidate], max_eval
     ranked = sorted(cands, key=_promise)
     best = _promise(ranked[0]) if ranked else math.inf
     chosen = [c for i, c in enumerate(ranked)
-              if (i < REFINE_BEST or _promise(c) <= best + REFINE_WITHIN)
+              if (i < REFINE_BEST or _promise(c) <= best + REFINE_WITHIN
+                  or _promise(c) <= REFINE_FACTOR * best)
               and worth(c)]  # fmt: skip
     w = model.noise_factors
     for c in chosen:
         linear = c.predicted <= c.screened or c.u_grid is None
-        start, r_start = (c.u_linear, c.r_linear) if linear else (c.u_grid, c.r_grid)
-        root = np.sqrt(ev.weights(r_start * w))
-        result = fit(_Reweighted(model, w * root), c.params, start, max_evaluations,
-                     xtol=REFINE_XTOL, in_noise_units=True)  # fmt: skip
+        starts = [(c.u_linear, c.r_linear), (c.u_grid, c.r_grid)]
+        if not linear:
+            starts.reverse()
+        # fitted from both starts: a nonlinear effect (a scrub in a skid turn, a wheel radius)
+        # has local minima the better-looking start can fall into
+        if c.u_grid is None or np.array_equal(c.u_linear, c.u_grid):
+            starts = starts[:1]
+        best_fit = None
+        for start, _ in starts:
+            # in noise units, not reweighted by the start's misfit: weights from a residual
+            # far from the solution turn down the very channels the effect moves, and the fit
+            # stops short of it (a hidden wheel radius, a lateral scrub in the self-test)
+            root = np.ones_like(w)
+            result = fit(_Reweighted(model, w * root), c.params, start, max_evaluations,
+                         xtol=REFINE_XTOL, in_noise_units=True)  # fmt: skip
+            dev = ev.deviance(result.residual * w)
+            if best_fit is None or dev < best_fit[0]:
+                best_fit = (dev, result, root)
+        _, result, root = best_fit
         c.u, c.residual, c.refined = result.u, result.residual, True
         c.jac = result.jac / root[:, None]  # in noise units
         if c.u_grid is not None and ev.deviance(result.residual * w) > c.screened:
