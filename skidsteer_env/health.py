@@ -63,15 +63,15 @@ def state_problem(sim: Any) -> str | None:
         MAX_LOAD_FACTOR * static if static > 0.0 else math.inf,
     ):
         return None  # fmt: skip
-    return _problem(sim, st)
+    return _problem(st, fz, static)
 
 
-def _problem(sim: Any, st: Any) -> str | None:
-    """The sentence of :func:`state_problem` for a state that failed its compiled check."""
+def _problem(st: Any, fz: np.ndarray, static: float) -> str | None:
+    """The sentence of :func:`state_problem` for a state that failed its compiled check
+    (``fz`` the wheel loads, ``static`` a wheel's static share of the weight, N)."""
     for name in _STATE_FIELDS:
         if not np.all(np.isfinite(getattr(st, name))):
             return f"non-finite {name.replace('_', ' ')}"
-    fz = sim.tire_out.fz if sim.tire_out is not None else np.zeros(1)
     if not np.all(np.isfinite(fz)):
         return "non-finite wheel loads"
     speed = float(np.linalg.norm(st.velocity_body))
@@ -83,7 +83,6 @@ def _problem(sim: Any, st: Any) -> str | None:
     arm = float(np.max(np.abs(st.arm_angle)))
     if arm > MAX_ARM_ANGLE_RAD:
         return f"roadarm at {math.degrees(arm):.4g} deg beyond 90 deg"
-    static = sim.cfg.total_mass * sim.sim_cfg.gravity / len(st.wheel_speed)
     load = float(np.max(fz))
     if static > 0.0 and load > MAX_LOAD_FACTOR * static:
         return f"wheel load {load:.4g} N beyond {MAX_LOAD_FACTOR:g} x static ({static:.4g} N)"
