@@ -20,7 +20,7 @@ import numpy as np
 from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.control.navigator import Navigator
 from skidsteer_env.errors import ConfigError
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 NAVIGATOR = "navigator"
 

@@ -102,8 +102,7 @@ def _check_compatible(saved: Any, cfg: dict[str, Any], path: Path) -> None:
     """The saved model's spaces and layers are this run's (else its weights do not fit)."""
     import gymnasium as gym
 
-    import skidsteer_env  # noqa: F401  (registers the environment)
-    from skidsteer_env.envs import ENV_ID
+    from skidsteer_env.envs import ENV_ID  # the package registers the environment
 
     env = gym.make(ENV_ID, **cfg["env"])  # no world is built before a reset
     ours = env.observation_space.shape, env.action_space.shape

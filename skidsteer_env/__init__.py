@@ -47,10 +47,11 @@ def _import_pybullet_quietly() -> None:
 
 _import_pybullet_quietly()
 
+from skidsteer_env import effects  # noqa: E402, F401  (checks every vehicle's effects section)
 from skidsteer_env.envs import register_envs  # noqa: E402
 from skidsteer_env.errors import ConfigError, NumericalFailure, SkidSteerError  # noqa: E402
+from skidsteer_env.version import __version__  # noqa: E402
 
 register_envs()
 
-__version__ = "0.1.0"
 __all__ = ["ConfigError", "NumericalFailure", "SkidSteerError", "__version__"]

@@ -310,8 +310,8 @@ def _view_camera(args: argparse.Namespace, width: int = 640, height: int = 480):
 def _view(args: argparse.Namespace) -> int:
     import os
 
+    from skidsteer_env.measured.run_folder import load_run
     from skidsteer_env.view.gui import play
-    from skidsteer_env.view.replay import load_run
     from skidsteer_env.view.scene import NO_DISPLAY
 
     if not os.environ.get("DISPLAY"):  # before the run's world is built
@@ -321,7 +321,7 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _video(args: argparse.Namespace) -> int:
-    from skidsteer_env.view.replay import load_run
+    from skidsteer_env.measured.run_folder import load_run
 
     camera = _view_camera(args, args.width, args.height)
     if Path(args.out).suffix.lower() == ".rrd":
@@ -341,7 +341,7 @@ def _video(args: argparse.Namespace) -> int:
 
 
 def _make_video(run_dir, out, camera, fps: float, speed: float, overlay: bool = True) -> int:
-    from skidsteer_env.view.replay import load_run
+    from skidsteer_env.measured.run_folder import load_run
     from skidsteer_env.view.video import frame_times, render_video
 
     _check_video()

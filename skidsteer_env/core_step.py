@@ -35,7 +35,7 @@ from skidsteer_env.vehicle.drive import DriveRequest, _speed_pi
 from skidsteer_env.vehicle.drivetrain import Drivetrain
 from skidsteer_env.vehicle.suspension import Suspension, suspension_kernel
 from skidsteer_env.vehicle.tire import Tires, tire_kernel
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 CORE = (Tires, Suspension, DriveRequest, Drivetrain, AeroDrag)
 _PER_STEP = ("compute", "after_step")

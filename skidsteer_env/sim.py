@@ -37,9 +37,9 @@ from skidsteer_env.elements.loads import Loads
 from skidsteer_env.elements.state import N_QUERIED, SubstepState
 from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, open_step
 from skidsteer_env.errors import SkidSteerError
-from skidsteer_env.measured.commands import CommandLog
 from skidsteer_env.power.system import PowerSystem
 from skidsteer_env.recording import Recorder, SpoolRecorder
+from skidsteer_env.runfile.commands import CommandLog
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import GroundModel, as_terrain
 from skidsteer_env.terrain.surface import Surface
@@ -50,7 +50,7 @@ from skidsteer_env.vehicle.kinematics import chain_geometry, wheel_kinematics
 from skidsteer_env.vehicle.multibody import ChassisSplit, ShapeCache, VehicleBody, build_vehicle
 from skidsteer_env.vehicle.suspension import Suspension
 from skidsteer_env.vehicle.tire import Tires
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 from skidsteer_env.worlds import HoldsWorld, connect, disconnect
 
 _JOINT_FIELDS = itemgetter(0, 1, 3)  # getJointStates: position, velocity, applied torque

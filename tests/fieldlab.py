@@ -56,7 +56,7 @@ import yaml
 from skidsteer_env.io import write_csv
 from skidsteer_env.sim import Simulator
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 CONTROL_HZ = 25.0  # the drive controller's update rate (commands held between updates)
 # brakes-on rest before the logger's time 0: at least SETTLE_S, then until the chassis stands
@@ -354,8 +354,8 @@ class _Payload:
 
 def _write(folder: Path, columns, commands, name: str, terrain: str, vehicle: str) -> None:
     """signals.csv (logged channels and the controller's command rows) and test.yaml."""
-    from skidsteer_env.measured.commands import EXACT_COLUMNS
-    from skidsteer_env.measured.record import merge_commands
+    from skidsteer_env.runfile.commands import EXACT_COLUMNS
+    from skidsteer_env.runfile.record import merge_commands
 
     names = ("time_s", "cmd_left_speed_rad_s", "cmd_right_speed_rad_s", "cmd_left_torque_nm",
              "cmd_right_torque_nm", "cmd_brake_nm")  # fmt: skip

@@ -47,7 +47,7 @@ from skidsteer_env.sim import Simulator
 from skidsteer_env.terrain.soils import SoilArrays, get_soil, load_soils
 from skidsteer_env.terrain.terramechanics import towed_motion_resistance
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 START_SPEED_M_S = 8.0
 """Coast-down start (m/s); 1 s is left for the wheels to sink in before the measurement."""

@@ -16,7 +16,7 @@ from skidsteer_env.power.battery import Battery
 from skidsteer_env.scenarios import ScenarioOptions, run_scenario
 from skidsteer_env.sim import Simulator
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 G = 9.81
 
@@ -239,7 +239,7 @@ def test_chassis_twists_by_the_diagonal_moment_over_its_stiffness(tmp_path):
 DIAGONAL_LOAD = '''
 from skidsteer_env.config.base import Section
 from skidsteer_env.effects import Effect, param, register
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 
 @register

@@ -11,7 +11,7 @@ import pytest
 import skidsteer_env  # noqa: F401  (registers the environment)
 from agents import NavigatorPolicy, load_policy
 from skidsteer_env.envs import ENV_ID
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 SHORT = {"course": "flat", "max_distance": 40.0}
 
@@ -312,7 +312,7 @@ def _flat_episode(speed: float, reward: dict) -> tuple[float, float, int]:
     """A navigator cruising at ``speed`` on 60 m of the flat course (target 6 m/s): the
     progress and underspeed sums and the steps taken."""
     from skidsteer_env.control.navigator import Navigator
-    from skidsteer_env.vehicle.wheels import WHEELS
+    from skidsteer_env.wheels import WHEELS
 
     env = gym.make(ENV_ID, course="flat", target_speed=6.0, max_distance=60.0, reward=reward)
     env.reset(seed=0)

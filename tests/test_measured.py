@@ -15,13 +15,13 @@ from skidsteer_env.config import SimConfig
 from skidsteer_env.errors import ConfigError
 from skidsteer_env.io import asset_path, read_csv, write_csv
 from skidsteer_env.measured.calibrate import base_vehicle, calibrate, parse_parameters
-from skidsteer_env.measured.commands import EXACT_COLUMNS
 from skidsteer_env.measured.compare import compare
 from skidsteer_env.measured.noise import noise_sigma
-from skidsteer_env.measured.record import merge_commands
 from skidsteer_env.measured.replay import replay
 from skidsteer_env.measured.spec import MeasuredTest, load_test
 from skidsteer_env.measured.synthetic import degrade
+from skidsteer_env.runfile.commands import EXACT_COLUMNS
+from skidsteer_env.runfile.record import merge_commands
 from skidsteer_env.scenarios import ScenarioOptions, run_scenario, write_result
 from skidsteer_env.scenarios.base import ScenarioResult
 

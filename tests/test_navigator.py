@@ -13,7 +13,7 @@ from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.control.navigator import Navigator
 from skidsteer_env.control.path import Path
 from skidsteer_env.sim import Simulator
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 
 def _l_path() -> Path:

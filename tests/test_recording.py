@@ -12,9 +12,9 @@ import pytest
 
 from skidsteer_env import recording
 from skidsteer_env.io import staged, write_csv, write_csv_blocks, write_json
-from skidsteer_env.measured.commands import EXACT_COLUMNS
-from skidsteer_env.measured.record import merge_commands, merged_blocks
 from skidsteer_env.recording import Recorder, Signals, SpoolRecorder
+from skidsteer_env.runfile.commands import EXACT_COLUMNS
+from skidsteer_env.runfile.record import merge_commands, merged_blocks
 
 SMALL_BLOCKS = 64
 

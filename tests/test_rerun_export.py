@@ -11,9 +11,9 @@ import pybullet as pb
 import pytest
 
 from skidsteer_env.errors import SkidSteerError
+from skidsteer_env.measured.run_folder import load_run
 from skidsteer_env.scenarios import ScenarioOptions, run_scenario, write_result
 from skidsteer_env.view.bullet import MeshFiles
-from skidsteer_env.view.replay import load_run
 from skidsteer_env.view.vehicle import VehicleModel, VehicleVisual
 
 FLOAT32_TOL = 1e-5  # rerun keeps translations and quaternions in single precision

@@ -13,7 +13,7 @@ from skidsteer_env.config.layout import layout_value
 from skidsteer_env.scenarios.base import ScenarioOptions, make_simulator
 from skidsteer_env.validation import skid_calibration as cal
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 CALIBRATED = "prototype-skid-calibrated"
 

@@ -8,7 +8,7 @@ import pytest
 from skidsteer_env.config import with_overrides
 from skidsteer_env.vehicle.multibody import _arm_direction
 from skidsteer_env.vehicle.suspension import Suspension
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 
 def _suspension(cfg):

@@ -14,7 +14,7 @@ from skidsteer_env.scenarios import ScenarioOptions, run_scenario
 from skidsteer_env.sim import Simulator
 from skidsteer_env.terrain.surface import PlaneSurface
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 
 def test_multibody_carries_the_configured_inertias(prototype):

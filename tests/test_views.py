@@ -12,12 +12,13 @@ import pytest
 
 from skidsteer_env.config import load_vehicle
 from skidsteer_env.errors import SkidSteerError
+from skidsteer_env.measured.run_folder import load_run
 from skidsteer_env.scenarios import ScenarioOptions, run_scenario, write_result
 from skidsteer_env.sim import Simulator
 from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.view.bullet import MeshFiles
 from skidsteer_env.view.cameras import Camera
-from skidsteer_env.view.replay import Track, load_run
+from skidsteer_env.view.replay import Track
 from skidsteer_env.view.scene import Pose, Scene, pose_of
 from skidsteer_env.view.vehicle import VehicleVisual
 

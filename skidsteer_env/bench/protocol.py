@@ -116,7 +116,6 @@ def make_env(task: Task, settings: Settings):
     """The episode's environment (fresh) and the policy driving it."""
     import gymnasium as gym
 
-    import skidsteer_env  # noqa: F401  (registers the environment in a worker)
     from agents.policies import NavigatorPolicy, is_navigator, navigator_config
 
     model = None if is_navigator(task.policy) else _model(task.policy)

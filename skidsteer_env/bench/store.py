@@ -37,7 +37,7 @@ class EpisodeStore:
 
     def key(self, task: Task) -> str:
         """The file stem of ``task``'s episode (hex SHA-256 of what decides its numbers)."""
-        from skidsteer_env import __version__
+        from skidsteer_env.version import __version__
 
         s = self.settings
         what = {

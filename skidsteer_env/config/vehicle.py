@@ -10,14 +10,14 @@ is allowed.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, Literal
 
 from pydantic import Field, model_validator
 
 from skidsteer_env.config.base import KeyedValueError, Section
 from skidsteer_env.config.power import PowerConfig
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 WheelName = Literal["LF", "LM", "LR", "RF", "RM", "RR"]
 AxleName = Literal["front", "middle", "rear"]
@@ -289,6 +289,19 @@ class AeroConfig(Section):
     centre_of_pressure: Vec3 = Field((0.0, 0.0, 0.5), description="vehicle frame, m")
 
 
+EFFECT_CHECKS: list[Callable[[VehicleConfig], None]] = []
+"""Checks of a vehicle's ``effects`` section, run by its validator: the effect library
+(:mod:`skidsteer_env.effects`, imported with the package) adds its own with
+:func:`add_effect_check`, so the schema stays below the model code it configures."""
+
+
+def add_effect_check(check: Callable[[VehicleConfig], None]) -> None:
+    """Have every vehicle's ``effects`` section checked by ``check`` (once however often added;
+    it raises :class:`~skidsteer_env.config.base.KeyedValueError`)."""
+    if check not in EFFECT_CHECKS:
+        EFFECT_CHECKS.append(check)
+
+
 class VehicleConfig(Section):
     """A complete vehicle: the six wheels are named LF LM LR RF RM RR."""
 
@@ -321,9 +334,8 @@ class VehicleConfig(Section):
             _check_roadarm(name, self.roadarms[name], self)
         if self.power is not None:
             _check_power(self)
-        from skidsteer_env.effects import check_effects  # the registry imports element code
-
-        check_effects(self)
+        for check in EFFECT_CHECKS:
+            check(self)
         return self
 
     @property

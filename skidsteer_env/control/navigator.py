@@ -30,7 +30,7 @@ from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.config.vehicle import VehicleConfig, wheel_centre_design
 from skidsteer_env.control.path import Path, wrap_angle
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 
 @dataclass

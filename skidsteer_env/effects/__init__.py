@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 from pydantic import Field, ValidationError
 
 from skidsteer_env.config.base import KeyedValueError, Section
+from skidsteer_env.config.vehicle import add_effect_check
 from skidsteer_env.elements.base import ForceElement
 
 if TYPE_CHECKING:
@@ -154,7 +155,7 @@ def effect_params(effect_id: str, entry: dict[str, Any]) -> tuple[type[Effect], 
 
 
 def check_effects(cfg: VehicleConfig) -> None:
-    """Validate every active effect entry of a vehicle (called by its config validator)."""
+    """Validate every active effect entry of a vehicle (its config validator calls it)."""
     for effect_id, entry in cfg.active_effects.items():
         try:
             cls, params = effect_params(effect_id, entry)
@@ -162,6 +163,9 @@ def check_effects(cfg: VehicleConfig) -> None:
         except KeyedValueError as exc:
             key = exc.key if exc.key.startswith(effect_id) else f"{effect_id}.{exc.key}"
             raise KeyedValueError(f"effects.{key}", exc.problem, exc.allowed) from None
+
+
+add_effect_check(check_effects)
 
 
 def active(cfg: VehicleConfig) -> list[tuple[type[Effect], Section]]:

@@ -17,7 +17,7 @@ from skidsteer_env.config.base import Section
 from skidsteer_env.effects import Effect, Size, param, register
 from skidsteer_env.elements.stick import spin_inertia, stick_speed
 from skidsteer_env.kernel import kernel
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 COULOMB_SPEED = 0.5  # rad/s
 

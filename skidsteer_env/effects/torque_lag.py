@@ -14,7 +14,7 @@ import numpy as np
 from skidsteer_env.config.base import Section
 from skidsteer_env.effects import Effect, Size, param, register
 from skidsteer_env.kernel import kernel
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 
 @register

@@ -28,7 +28,7 @@ import numpy as np
 import pybullet as pb
 
 from skidsteer_env.kernel import kernel
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 MAX_ACCOUNTS = 24
 MAX_POINT_FORCES = 32

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 F8 = np.float64
 CHASSIS = np.dtype(

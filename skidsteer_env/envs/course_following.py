@@ -111,12 +111,12 @@ from skidsteer_env.envs.options import (
 )
 from skidsteer_env.errors import ConfigError
 from skidsteer_env.health import state_problem
-from skidsteer_env.perf_memory import trim_heap
+from skidsteer_env.memory import trim_heap
 from skidsteer_env.scenarios.course_run import RunMonitor, course_terrain
 from skidsteer_env.sim import Simulator
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 from skidsteer_env.worlds import HoldsWorld
 
 __all__ = [

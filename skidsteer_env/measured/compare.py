@@ -61,7 +61,7 @@ import numpy as np
 from skidsteer_env.measured.noise import effective_samples, noise_sigma
 from skidsteer_env.measured.replay import Replay
 from skidsteer_env.measured.spec import MeasuredTest, Target
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 ANGLES = ("yaw_deg",)  # compared as wrapped angles
 # sensor resolution by the channel's unit suffix (module docstring); most specific first

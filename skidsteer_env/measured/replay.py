@@ -25,9 +25,9 @@ import numpy as np
 import pybullet as pb
 
 from skidsteer_env.config import SimConfig, VehicleConfig, load_vehicle, with_overrides
-from skidsteer_env.measured.commands import BRAKE, KINDS, decode
 from skidsteer_env.measured.noise import noise_sigma
 from skidsteer_env.measured.spec import MeasuredTest, check_channels, command_samples
+from skidsteer_env.runfile.commands import BRAKE, KINDS, decode
 from skidsteer_env.sim import Simulator
 from skidsteer_env.vehicle.drive import DriveCommand
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from skidsteer_env.config import VehicleConfig, with_overrides
 from skidsteer_env.measured.compare import channel_scale, residual, resolution
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 CHANNELS = (
     ["vx_m_s", "vy_m_s", "yaw_rate_rad_s", "roll_deg", "pitch_deg", "x_m", "yaw_deg",

@@ -32,7 +32,7 @@ it (a drop test). Target statistics over their window: ``mean``, ``mean_abs``, `
 ``min``, ``max``, ``change`` (last minus first), ``final``.
 
 ``signals.csv``: ``time_s`` first (seconds from 0 to :data:`MAX_TIME_S`, strictly increasing,
-any spacing), then any command columns (:mod:`skidsteer_env.measured.commands`) and any measured
+any spacing), then any command columns (:mod:`skidsteer_env.runfile.commands`) and any measured
 channels named as the simulator records them (``yaw_deg``, ``motor_LM_torque_nm``,
 ``battery_current_a``, ...). Empty cells and NaN are missing samples; columns the model does not
 know are listed in the reports and ignored.
@@ -59,7 +59,7 @@ from pydantic import Field, field_validator, model_validator
 
 from skidsteer_env.config.base import KeyedValueError, Section, load_yaml, validate
 from skidsteer_env.errors import ConfigError
-from skidsteer_env.measured.commands import BRAKE, COMMAND_CHANNELS, KINDS
+from skidsteer_env.runfile.commands import BRAKE, COMMAND_CHANNELS, KINDS
 
 TEST_FILE = "test.yaml"
 SIGNALS_FILE = "signals.csv"

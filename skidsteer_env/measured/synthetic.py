@@ -11,8 +11,8 @@ import numpy as np
 import yaml
 
 from skidsteer_env.io import atomic_path, write_csv
-from skidsteer_env.measured.commands import COMMAND_CHANNELS, EXACT_COLUMNS
 from skidsteer_env.measured.spec import SIGNALS_FILE, TEST_FILE, MeasuredTest
+from skidsteer_env.runfile.commands import COMMAND_CHANNELS, EXACT_COLUMNS
 
 
 def degrade(
@@ -55,7 +55,7 @@ def degrade(
     # the commands keep their exact change samples (a controller's log)
     command_cols = {c: test.columns[c] for c in COMMAND_CHANNELS if c in test.columns}
     if command_cols:
-        from skidsteer_env.measured.record import merge_commands
+        from skidsteer_env.runfile.record import merge_commands
 
         ok = np.isfinite(np.column_stack(list(command_cols.values()))).any(axis=1)
         cmd = {"time_s": test.time[ok]} | {c: v[ok] for c, v in command_cols.items()}

@@ -9,9 +9,9 @@ import yaml
 
 from skidsteer_env.io import atomic_path, save_figure, write_csv, write_json
 from skidsteer_env.measured.calibrate import Calibration, trust_lines
-from skidsteer_env.measured.commands import COMMAND_CHANNELS, EXACT_COLUMNS
 from skidsteer_env.measured.replay import Replay
 from skidsteer_env.measured.spec import SIGNALS_FILE, TEST_FILE
+from skidsteer_env.runfile.commands import COMMAND_CHANNELS, EXACT_COLUMNS
 
 
 def write_replay(out: Path, rep: Replay) -> Path:

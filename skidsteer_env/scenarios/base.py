@@ -66,7 +66,7 @@ class ScenarioOptions:
 @dataclass
 class ScenarioResult:
     """Summary (JSON-able), recorded signal columns and named plot functions; ``test`` is the
-    run as a measured test (its ``test.yaml``, :mod:`skidsteer_env.measured.record`) with its
+    run as a measured test (its ``test.yaml``, :mod:`skidsteer_env.runfile.record`) with its
     command changes ``commands`` and the ``vehicle`` it names."""
 
     summary: dict[str, Any]
@@ -85,8 +85,8 @@ def as_measured_test(
     **start: Any,
 ) -> ScenarioResult:
     """``result`` with the run described as a measured test; ``start`` as for
-    :func:`~skidsteer_env.measured.record.run_test_spec` (terrain or course, initial, settle)."""
-    from skidsteer_env.measured.record import run_test_spec
+    :func:`~skidsteer_env.runfile.record.run_test_spec` (terrain or course, initial, settle)."""
+    from skidsteer_env.runfile.record import run_test_spec
 
     if "terrain" not in start and "course" not in start and options.terrain:
         start["terrain"] = soil_name(options.terrain)
@@ -117,7 +117,7 @@ def run_metadata(
     """What every summary records about how it was made (scenario, run and bench alike):
     ``package_version``, ``command_line`` (the CLI's argv, None from Python), ``vehicle`` (name,
     or the file given) and ``overrides`` (``{dotted key: value}``)."""
-    from skidsteer_env import __version__
+    from skidsteer_env.version import __version__
 
     name = vehicle.name if isinstance(vehicle, VehicleConfig) else os.fspath(vehicle)
     if overrides is None:
@@ -156,8 +156,8 @@ def write_result(result: ScenarioResult, out_dir: str | os.PathLike) -> Path:
     (:func:`~skidsteer_env.io.staged`); return the folder. Spooled signals
     (:class:`~skidsteer_env.recording.Signals`) stream to the CSV a block at a time, and the
     plots draw at most :data:`PLOT_ROWS` rows of them."""
-    from skidsteer_env.measured.commands import EXACT_COLUMNS
-    from skidsteer_env.measured.record import merge_commands, merged_blocks, write_test_files
+    from skidsteer_env.runfile.commands import EXACT_COLUMNS
+    from skidsteer_env.runfile.record import merge_commands, merged_blocks, write_test_files
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -181,6 +181,6 @@ def write_result(result: ScenarioResult, out_dir: str | os.PathLike) -> Path:
 
 def wheel_means(signals: dict[str, np.ndarray], pattern: str, mask: np.ndarray) -> dict[str, float]:
     """Mean of ``pattern.format(w)`` over ``mask`` for each wheel, keyed LF..RR."""
-    from skidsteer_env.vehicle.wheels import WHEELS
+    from skidsteer_env.wheels import WHEELS
 
     return {w: float(np.mean(signals[pattern.format(w)][mask])) for w in WHEELS.names}

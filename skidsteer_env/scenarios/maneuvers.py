@@ -28,7 +28,7 @@ from skidsteer_env.scenarios.base import (
 from skidsteer_env.scenarios.plots import Panel, power_panel, time_plot, wheels_panel
 from skidsteer_env.sim import Simulator
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 SETTLE_SPEED_TOL = 0.01  # m/s: "at rest"
 MAX_DURATION_S = 3600.0

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 LABELS = {
     "bus_power_w": "bus (motors)", "battery_power_w": "battery", "engine_power_w": "engine",

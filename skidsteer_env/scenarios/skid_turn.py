@@ -44,7 +44,7 @@ from skidsteer_env.scenarios.base import (
 )
 from skidsteer_env.scenarios.maneuvers import energy_summary
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 DRIFT_LIMIT_M = 0.3  # m: a spin in place that wanders further has drifted
 LIFTED_N = 100.0  # N: a wheel carrying less has left the ground

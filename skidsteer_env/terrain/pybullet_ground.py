@@ -32,13 +32,10 @@ from __future__ import annotations
 import math
 import uuid
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import pybullet as pb
-
-if TYPE_CHECKING:
-    from skidsteer_env.terrain.heightmap import HeightMapSurface
 
 TILE_HALF_M = 8.0
 """Half the side of the PyBullet heightfield tile, m (81 x 81 samples at 0.2 m spacing)."""
@@ -54,6 +51,19 @@ HEIGHT_RANGE_M = 200.0
 MAX_TILE_SAMPLES = 1 << 18
 """Samples of a tile at most (PyBullet keeps no usable data beyond ~2 million, see heightmap)."""
 _MARKER_KEY = "skidsteer_env.ground_pool"
+
+
+class HeightGrid(Protocol):
+    """A regular grid of heights, m (a :class:`~skidsteer_env.terrain.heightmap.HeightMapSurface`):
+    ``heights`` of shape (ny, nx), row j and column i at ``(x0 + i dx, y0 + j dy)``."""
+
+    heights: np.ndarray
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+    nx: int
+    ny: int
 
 
 @dataclass
@@ -123,7 +133,7 @@ def world_pool(client: int) -> WorldPool:
 class GroundTile:
     """The PyBullet heightfield body of a height map around a moving centre (one world)."""
 
-    def __init__(self, surface: HeightMapSurface, client: int, half_m: float = TILE_HALF_M):
+    def __init__(self, surface: HeightGrid, client: int, half_m: float = TILE_HALF_M):
         # the grid, not the surface: the surface keeps its tiles, and a reference back would be a
         # cycle that only the cyclic collector frees (old courses' grids piled up between runs)
         self.heights, self.client = surface.heights, client

@@ -46,7 +46,7 @@ from skidsteer_env.io import asset_path, write_json
 from skidsteer_env.measured.spec import load_test
 from skidsteer_env.scenarios.base import ScenarioOptions
 from skidsteer_env.scenarios.skid_turn import paper_skid_turn, skid_turn
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 DRIFT_PENALTY_FROM_M = 0.25  # m: under the 0.3 m limit, so that the optimum keeps a margin
 LOAD_MARGIN_N = 1000.0  # N: a wheel must keep this much load, not just touch

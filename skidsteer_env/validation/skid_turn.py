@@ -21,7 +21,7 @@ from skidsteer_env.scenarios.skid_turn import (
     paper_skid_turn,
     skid_turn,
 )
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 CALIBRATION_TARGETS = (
     "left side mean torque",

@@ -22,7 +22,7 @@ from skidsteer_env.config.vehicle import DriveConfig
 from skidsteer_env.elements.base import ForceElement
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.kernel import kernel
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 
 @dataclass(frozen=True)

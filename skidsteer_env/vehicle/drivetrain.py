@@ -27,7 +27,7 @@ import pybullet as pb
 from skidsteer_env.elements.base import Build, ForceElement
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.power.system import PowerSystem
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 _RELEASED = np.zeros(WHEELS.count).tobytes()
 POWER_SIGNALS = (

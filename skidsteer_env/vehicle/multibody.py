@@ -25,7 +25,7 @@ import numpy as np
 import pybullet as pb
 
 from skidsteer_env.config.vehicle import VehicleConfig, wheel_centre_design
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 _Y_TO_Z = pb.getQuaternionFromEuler([math.pi / 2, 0.0, 0.0])  # cylinder axis z -> y
 BELLY_CONTACT_STIFFNESS = 2.0e6  # N/m: the whole weight on the belly sinks ~4 cm

@@ -28,7 +28,7 @@ from skidsteer_env.config.vehicle import VehicleConfig
 from skidsteer_env.elements.base import Build, ForceElement
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.kernel import kernel
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 F8 = np.float64
 SUSPENSION_PARAMS = np.dtype(

@@ -55,7 +55,7 @@ from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.kernel import kernel
 from skidsteer_env.terrain.soil_table import soil_forces_kernel, vertical_kernel
 from skidsteer_env.vehicle.force_slip import feature_table, secant_coefficient
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 ROLLING_SPEED_EPS = 0.1  # m/s: rolling resistance fades in over this rolling speed
 SOIL_FADE_SPEED = 0.3  # m/s: soil motion resistance fades in over this travel speed

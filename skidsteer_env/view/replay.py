@@ -11,9 +11,7 @@ at a sample time it is the sample itself.
 
 from __future__ import annotations
 
-import json
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,8 +21,8 @@ import numpy as np
 from skidsteer_env.config import VehicleConfig
 from skidsteer_env.errors import SkidSteerError
 from skidsteer_env.terrain.composite import Terrain
-from skidsteer_env.vehicle.wheels import WHEELS
 from skidsteer_env.view.scene import Pose, Scene
+from skidsteer_env.wheels import WHEELS
 
 POSE_CHANNELS = ("x_m", "y_m", "z_m", "quat_x", "quat_y", "quat_z", "quat_w")
 
@@ -151,39 +149,6 @@ class Run:
     def scene(self, gui: bool = False) -> Scene:
         """A scene of this run's world (the caller closes it)."""
         return Scene(self.vehicle, self.terrain, self.path, self.drawn_extent, gui=gui)
-
-
-def load_run(folder: str | os.PathLike) -> Run:
-    """The run in ``folder`` (its ``test.yaml`` and ``signals.csv``); a SkidSteerError naming the
-    folder and the problem when it is not a run the views can replay."""
-    from skidsteer_env.measured.replay import _terrain, vehicle_for
-    from skidsteer_env.measured.spec import SIGNALS_FILE, TEST_FILE, load_test
-    from skidsteer_env.terrain.ground import as_terrain
-
-    folder = Path(folder)
-    for name in (TEST_FILE, SIGNALS_FILE):
-        if not (folder / name).is_file():
-            raise SkidSteerError(
-                f"{folder}: no {name}: not a run folder (skidsteer run and skidsteer scenario "
-                "write test.yaml and signals.csv)"
-            )
-    test = load_test(folder)
-    track = Track(test.columns, str(folder / SIGNALS_FILE))
-    terrain, course = _terrain(test)
-    summary = _summary(folder)
-    path = course.path.points if course is not None else None
-    name = summary.get("course") or summary.get("scenario") or test.name
-    return Run(str(name), vehicle_for(test), as_terrain(terrain), track, path, summary, folder)
-
-
-def _summary(folder: Path) -> dict[str, Any]:
-    path = folder / "summary.json"
-    if not path.is_file():
-        return {}
-    try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
-        return {}
 
 
 def overlay_lines(track: Track, t: float, speed: float) -> list[str]:

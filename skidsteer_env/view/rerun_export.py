@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from skidsteer_env.errors import SkidSteerError
-from skidsteer_env.vehicle.wheels import WHEELS
 from skidsteer_env.view.geometry import Mesh
 from skidsteer_env.view.replay import Run, Track
 from skidsteer_env.view.vehicle import VehicleModel
+from skidsteer_env.wheels import WHEELS
 
 INSTALL_RERUN = "pip install 'skidsteer-env[rerun]'"
 SERIES = {  # entity under signals/ -> (column, scale)

@@ -25,9 +25,9 @@ import pybullet as pb
 
 from skidsteer_env import effects as effect_library
 from skidsteer_env.config import VehicleConfig
-from skidsteer_env.vehicle.wheels import WHEELS
 from skidsteer_env.view import geometry as geo
 from skidsteer_env.view.bullet import MeshFiles, Palette, load_texture, visual_shape
+from skidsteer_env.wheels import WHEELS
 
 Y_AXIS, X_AXIS = (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)
 

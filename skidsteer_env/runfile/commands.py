@@ -19,7 +19,7 @@ import numpy as np
 
 from skidsteer_env.recording import Recorder, SpoolRecorder
 from skidsteer_env.vehicle.drive import DriveCommand
-from skidsteer_env.vehicle.wheels import WHEELS
+from skidsteer_env.wheels import WHEELS
 
 BRAKE = "cmd_brake_nm"
 KINDS: dict[str, tuple[str, ...]] = {

@@ -2,7 +2,7 @@
 
 A scenario or course run describes how it started (vehicle and overrides, terrain or course,
 initial state, settling) with :func:`run_test_spec`; :func:`merge_commands` adds the run's
-command log (:class:`~skidsteer_env.measured.commands.CommandLog`: every command change, at full
+command log (:class:`~skidsteer_env.runfile.commands.CommandLog`: every command change, at full
 precision) to its recorded signals, so that ``skidsteer replay`` drives the model exactly as the
 run did.
 """
