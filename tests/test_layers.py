@@ -119,7 +119,7 @@ def test_no_modules_import_each_other_in_a_circle():
 def test_the_design_draws_the_floors_of_the_code():
     """docs/DESIGN.md lists the floors top down, each with every module the table puts on it."""
     design = (ROOT / "docs" / "DESIGN.md").read_text()
-    block = design[design.index("\ninterface "):]
+    block = design[design.index("\ninterface ") :]
     block = block[: block.index("```")]
     rows: dict[str, str] = {}
     name = ""
