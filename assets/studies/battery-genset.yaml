@@ -37,7 +37,7 @@ metrics:
   - time_s
   - fuel_l
   - soc_end
-  - energy_kwh
+  - source_energy_kwh
   - energy_per_km_kwh
   - mobility
   - mean_slip
