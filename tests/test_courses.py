@@ -11,8 +11,8 @@ import yaml
 
 from skidsteer_env.config.course import library_soil_names
 from skidsteer_env.courses import COURSE_IDS, list_courses, load_course, random_course
-from skidsteer_env.courses import synthesis as syn
 from skidsteer_env.courses.library import course_file
+from skidsteer_env.courses.synthesis.writer import BUILDERS, course_data
 from skidsteer_env.errors import ConfigError
 from skidsteer_env.terrain.heightmap import HeightMapSurface
 from skidsteer_env.terrain.soils import load_soils
@@ -42,7 +42,7 @@ def _along(course, step=1.0):
 
 
 def test_every_builtin_course_loads_and_validates(courses):
-    assert set(courses) == set(COURSE_IDS) == set(syn.BUILDERS)
+    assert set(courses) == set(COURSE_IDS) == set(BUILDERS)
     for cid, course in courses.items():
         assert course.id == cid
         assert course.config.notes.strip(), f"{cid}: assumptions must be documented"
@@ -106,7 +106,7 @@ def test_soils_named_exist_in_the_library(courses):
 @pytest.mark.parametrize("cid", COURSE_IDS)
 def test_generator_reproduces_the_stored_file(cid):
     stored = yaml.load(course_file(cid).read_text(), Loader=yaml.CSafeLoader)
-    fresh = syn.course_data(cid)
+    fresh = course_data(cid)
     assert fresh["waypoints"] == stored["waypoints"]
     assert fresh == stored
 

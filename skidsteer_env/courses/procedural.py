@@ -25,8 +25,15 @@ import math
 import numpy as np
 
 from skidsteer_env.config.course import library_soil_names
-from skidsteer_env.courses import synthesis as syn
 from skidsteer_env.courses.course import Course
+from skidsteer_env.courses.synthesis.design import Design, finish_design, ruts
+from skidsteer_env.courses.synthesis.geometry import (
+    arc_lengths,
+    arc_path,
+    clearance_ok,
+    round_points,
+)
+from skidsteer_env.courses.synthesis.profiles import elevation_profile, soil_segments
 
 SOIL_TIERS: dict[str, tuple[str, ...]] = {
     "hard": ("asphalt", "concrete", "gravel"),
@@ -66,8 +73,8 @@ def _pieces(rng: np.random.Generator, d: float, length_m: float) -> list[tuple[f
 def _path(seed: int, d: float, length_m: float) -> tuple[np.ndarray, int]:
     for attempt in range(MAX_ATTEMPTS):
         rng = _rng(seed, d, length_m, attempt)
-        pts = syn.round_points(syn.arc_path(_pieces(rng, d, length_m)))
-        if syn.clearance_ok(pts, False, CLEARANCE_M):
+        pts = round_points(arc_path(_pieces(rng, d, length_m)))
+        if clearance_ok(pts, False, CLEARANCE_M):
             return pts, attempt
     raise RuntimeError(f"no clear random path for seed {seed}")
 
@@ -109,7 +116,7 @@ def _features(rng: np.random.Generator, d: float, total: float) -> list[dict]:
                 }
             )
         else:
-            out += syn.ruts(at, float(rng.uniform(10.0, 25.0)), 0.02 + 0.06 * d)
+            out += ruts(at, float(rng.uniform(10.0, 25.0)), 0.02 + 0.06 * d)
     return sorted(out, key=lambda f: (f["at_m"], f.get("offset_m", 0.0)))
 
 
@@ -124,14 +131,14 @@ def random_course_data(seed: int, difficulty: float, length_m: float = 300.0) ->
         raise ValueError(f"length_m must be in [50, 20000] m, got {length_m}")
     pts, attempt = _path(seed, d, float(length_m))
     rng = _rng(seed, d, length_m, MAX_ATTEMPTS + 1)
-    total = syn.arc_lengths(pts, False)[1]
+    total = arc_lengths(pts, False)[1]
     grade = 0.02 + 0.23 * d
-    profile = syn.elevation_profile(
+    profile = elevation_profile(
         rng, pts, False, grade, (60.0, 250.0), turn_grade=min(grade, 0.08), n_waves=4
     )
     names, weights = _soil_weights(d)
     cruise = round(8.0 - 4.0 * d, 2)
-    design = syn.Design(
+    design = Design(
         id=f"random-{int(seed)}-d{d:.3f}",
         name=f"Procedural course (seed {seed}, difficulty {d:g})",
         description="Random training course of straights and arcs.",
@@ -145,11 +152,11 @@ def random_course_data(seed: int, difficulty: float, length_m: float = 300.0) ->
         iso_class="ABCDE"[round(4.0 * d)],
         roughness_seed=int(seed) % 2**31,
         features=_features(rng, d, total),
-        soils=syn.soil_segments(rng, total, names, weights, (40.0, 120.0)),
+        soils=soil_segments(rng, total, names, weights, (40.0, 120.0)),
         max_grade=round(grade, 4),
         corridor_half_width_m=15.0,
     )
-    return syn.finish_design(design).to_dict()
+    return finish_design(design).to_dict()
 
 
 def random_course(
