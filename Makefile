@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 PIP := $(BIN)/python -m pip install --quiet -c constraints.txt
 OUT ?= runs/demo
 
-.PHONY: demo test lint venv clean
+.PHONY: demo test test-slow test-all lint venv clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -31,9 +31,15 @@ lint: venv
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-# the suite over every core (pytest-xdist): each test runs in a worker process of its own
+# the tests over every core (pytest-xdist): `test` is the fast tier, `test-slow` the tests
+# marked slow or train (whole courses, discover over the effect library, trainings)
 test: lint $(VENV)/.installed-train
-	$(BIN)/python -m pytest -n auto
+	$(BIN)/python -m pytest -n auto -m "not slow and not train"
+
+test-slow: $(VENV)/.installed-train
+	$(BIN)/python -m pytest -n auto -m "slow or train" --durations=25
+
+test-all: test test-slow
 
 clean:
 	rm -rf $(VENV) runs

@@ -28,3 +28,15 @@ def pytest_unconfigure(config):
 @pytest.fixture(scope="session")
 def prototype():
     return load_vehicle("prototype")
+
+
+TIERS = ("slow", "train")
+
+
+def pytest_collection_modifyitems(config, items):
+    """A test in the slow tier says why it must be slow: ``@pytest.mark.slow("reason")``."""
+    for item in items:
+        for name in TIERS:
+            mark = item.get_closest_marker(name)
+            if mark is not None and not (mark.args and isinstance(mark.args[0], str)):
+                raise pytest.UsageError(f"{item.nodeid}: @pytest.mark.{name} needs its reason")

@@ -46,6 +46,7 @@ def _model(make_worker, n_envs: int = 1, **anchor):
     return model, log
 
 
+@pytest.mark.train("anchored PPO over subprocess workers")
 def test_rollout_labels_belong_to_the_states_in_the_buffer_across_workers_and_resets():
     model, _ = _model(lambda: ObservationExpert(gym.make(ENV_ID, **OPTIONS)), n_envs=2)
     model.learn(256)  # two updates of 64 steps x 2 workers; each flattens the buffer by worker
@@ -55,6 +56,7 @@ def test_rollout_labels_belong_to_the_states_in_the_buffer_across_workers_and_re
     assert model.anchor_updates == 2
 
 
+@pytest.mark.train("behaviour cloning of the navigator")
 def test_the_cloning_step_takes_the_policy_to_the_navigator_s_actions():
     import torch
 
@@ -90,6 +92,7 @@ def test_the_expert_is_queried_once_per_state_however_often_it_is_asked():
     np.testing.assert_array_equal(drive(1), drive(3))
 
 
+@pytest.mark.train("two anchored PPO trainings, one resumed")
 def test_train_with_an_anchor_evaluates_and_goes_on_decaying_after_a_resume(tmp_path):
     from stable_baselines3 import PPO
 

@@ -109,6 +109,7 @@ def test_driving_faster_than_the_speed_targets_earns_nothing():
     assert row.delta == pytest.approx(0.0, abs=1e-12) and not row.beats
 
 
+@pytest.mark.slow("a benchmark of two policies over several seeds")
 def test_no_gain_is_not_called_a_gain():
     # the same policy as the navigator in distribution: the paired difference's interval
     # covers 0 in about 95 % of repeated benchmarks, and beats is rare
@@ -184,6 +185,7 @@ def test_observation_extras_append_the_last_action_and_the_speeds_ahead():
     env.close()
 
 
+@pytest.mark.slow("the same benchmark run at two job counts")
 def test_any_job_count_gives_the_same_results():
     residual = str(Path(__file__).parents[1] / "assets/policies/ppo_residual/model.zip")
     settings = Settings((residual, "navigator"), ("flat",), episodes=2, max_distance=20.0, seed=4)
@@ -195,6 +197,7 @@ def test_any_job_count_gives_the_same_results():
     assert one.episodes.seed.nunique() == 2 and len(one.episodes) == 4
 
 
+@pytest.mark.slow("a benchmark of several policies over several seeds")
 def test_bench_writes_its_tables_and_figures(tmp_path):
     out = tmp_path / "b"
     residual = str(Path(__file__).parents[1] / "assets/policies/ppo_residual/model.zip")

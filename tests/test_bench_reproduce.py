@@ -100,6 +100,7 @@ def _record_as_trained(out: Path) -> dict:
     return log
 
 
+@pytest.mark.train("trains a policy, then replays it in a fresh process")
 def test_a_saved_policy_reproduces_its_recorded_episode_bit_for_bit(trained, tmp_path):
     recorded = _record_as_trained(trained)
     assert len(recorded["actions"]) > 20

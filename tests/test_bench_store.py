@@ -9,6 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from skidsteer_env.bench import Settings, bench, runner
 from skidsteer_env.bench.protocol import tasks
@@ -29,6 +30,7 @@ def _counting(monkeypatch) -> list:
     return driven
 
 
+@pytest.mark.slow("a benchmark stopped and resumed against an uninterrupted one")
 def test_a_stopped_benchmark_resumes_with_the_results_of_an_uninterrupted_one(
     tmp_path, monkeypatch
 ):
@@ -45,6 +47,7 @@ def test_a_stopped_benchmark_resumes_with_the_results_of_an_uninterrupted_one(
     pd.testing.assert_frame_equal(resumed.segments, uninterrupted.segments)
 
 
+@pytest.mark.slow("benchmarks driven three times")
 def test_other_conditions_or_a_broken_file_are_driven_again(tmp_path, monkeypatch):
     settings = Settings(("navigator",), ("flat",), episodes=1, max_distance=20.0, seed=2)
     bench(settings, out_dir=tmp_path)

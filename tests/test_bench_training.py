@@ -102,6 +102,7 @@ def test_train_refuses_a_curriculum_on_a_fixed_course(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.train("a training stopped and resumed")
 def test_a_resumed_run_reaches_its_total_and_keeps_its_evaluations(tmp_path):
     """Stopped at 128 of 256 steps and resumed from the checkpoint: the run ends at 256 steps
     in all (not 128 more than asked), with the statistics saved beside the checkpoint and the

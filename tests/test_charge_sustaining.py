@@ -200,6 +200,7 @@ def test_a_drive_above_the_genset_peak_is_held_at_the_band_floor(cfg: PowerConfi
 # the whole vehicle
 
 
+@pytest.mark.slow("a whole course driven")
 def test_charge_sustaining_on_the_whole_of_perryman_1_outer() -> None:
     """The course that drained the old default (power-follower) to SOC 0.05, power-limited at
     the battery's own floor: now it completes with the SOC inside the band all the way."""

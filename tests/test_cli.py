@@ -62,6 +62,7 @@ def test_unknown_vehicle_file_exits_2(tmp_path, capsys):
     assert "file not found" in capsys.readouterr().err
 
 
+@pytest.mark.slow("a scenario and a run through the command line")
 def test_summaries_record_version_command_line_vehicle_and_overrides(tmp_path):
     from skidsteer_env import __version__
 
@@ -82,6 +83,7 @@ def test_summaries_record_version_command_line_vehicle_and_overrides(tmp_path):
     assert "energy_kwh" not in run
 
 
+@pytest.mark.slow("a benchmark through the command line")
 def test_bench_names_its_energies_and_records_how_it_was_made(tmp_path):
     out = tmp_path / "bench"
     argv = ["bench", "--courses", "flat", "--max-distance", "20", "--out", str(out)]

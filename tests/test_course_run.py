@@ -18,6 +18,7 @@ RUN_KEYS = (
 )  # fmt: skip
 
 
+@pytest.mark.slow("a stretch of every course, each built and driven")
 @pytest.mark.parametrize("course", COURSE_IDS)
 def test_navigator_completes_a_stretch_of_every_course(course):
     """A representative stretch (the first 150 m: hills on churchville-b, Belgian block on
@@ -51,6 +52,7 @@ def test_lane_change_shifts_one_lane_and_keeps_roll_in_bounds():
     assert s["engine_power_kw_maneuver"] is not None
 
 
+@pytest.mark.slow("a course run through the command line")
 def test_run_command_writes_its_files(tmp_path):
     out = tmp_path / "pa"
     code = main(["run", "--course", "perryman-a", "--speed", "6", "--max-distance", "60",

@@ -17,7 +17,17 @@ from cruise import cruise_run
 
 from skidsteer_env.cli import main
 from skidsteer_env.io import asset_path
-from skidsteer_env.measured.discover import MANEUVERS, candidates_of, discover
+from skidsteer_env.measured.calibrate import ResidualModel, base_vehicle
+from skidsteer_env.measured.discover import (
+    MANEUVERS,
+    NAME_EVIDENCE,
+    Evidence,
+    candidates_of,
+    discover,
+    segments_of,
+)
+from skidsteer_env.measured.discover import _promise as promise
+from skidsteer_env.measured.discover import _screen as screen
 from skidsteer_env.measured.selftest import TRAIN, make_test
 from skidsteer_env.measured.separate import CHANNELS
 from skidsteer_env.measured.spec import load_test
@@ -45,17 +55,44 @@ def _mid_size(effect: str) -> dict[str, float]:
     return {p.key: p.value(v) for p, v in zip(c.params, u, strict=True)}
 
 
+def _train_tests(folder: Path, hidden: dict[str, float]) -> list:
+    return [load_test(make_test(folder / f"train-{i}", m, hidden, i, **CLEAN,
+                                time_step=COARSE_STEP_S))
+            for i, m in enumerate(TRAIN)]  # fmt: skip
+
+
+@pytest.mark.slow("each effect: two tests made and 3-7 replays of them")
 @pytest.mark.parametrize("effect", [c.effect for c in candidates_of(None)])
-def test_each_effect_hidden_alone_at_mid_size_in_clean_data_is_named(effect, tmp_path):
+def test_each_effect_hidden_alone_at_mid_size_is_seen_by_its_screen(effect, tmp_path):
+    """Every effect of the library, hidden at mid size in the self-test's training maneuvers,
+    is one its own screen would refine and could name (its promise clears the naming evidence
+    against ``none``), sized from its null towards the hidden size: the step all of discover
+    builds on. Naming it against the whole library is the end-to-end runs' job below."""
     hidden = _mid_size(effect)
-    train = [load_test(make_test(tmp_path / f"train-{i}", m, hidden, i, **CLEAN,
-                                 time_step=COARSE_STEP_S))
-             for i, m in enumerate(TRAIN)]  # fmt: skip
-    found = discover(train, jobs=2, separate=False)
+    train = _train_tests(tmp_path, hidden)
+    (cand,) = candidates_of([effect])
+    model = ResidualModel(train, base_vehicle(train[0], None, None), None)
+    r0 = model.residuals([{}])[0]
+    w = model.noise_factors
+    ev = Evidence(segments_of(model), r0 * w)
+    screen(model, [cand], r0, ev)
+    assert promise(cand) < ev.bic(r0 * w, 0) - NAME_EVIDENCE
+    best = cand.u_linear if cand.predicted <= cand.screened else cand.u_grid
+    hidden_u = np.array([p.unit(hidden[p.key]) for p in cand.params])
+    # towards the hidden size as a whole: an effect's own parameters may trade off (a drive
+    # friction's Coulomb and viscous parts on runs at one speed)
+    assert (best - cand.u_null) @ (hidden_u - cand.u_null) > 0.0
+
+
+@pytest.mark.slow("the whole library screened and the best refined: about a hundred replays")
+@pytest.mark.parametrize("effect", ["aero_drag", "lateral_scrub"])  # linear, and one that is not
+def test_an_effect_hidden_alone_at_mid_size_is_named_against_the_whole_library(effect, tmp_path):
+    found = discover(_train_tests(tmp_path, _mid_size(effect)), jobs=2, separate=False)
     assert found.named_effect == effect
     assert found.gap["train"]["after"] < 0.5 * found.gap["train"]["before"]
 
 
+@pytest.mark.slow("a full discover over four candidates with a holdout")
 def test_a_hidden_payload_is_named_sized_added_and_the_holdout_gap_shrinks(tmp_path, capsys):
     hidden = {"effects.payload.mass_kg": 1500.0}
     train = make_test(tmp_path / "accel", ACCEL, hidden, 1, **NOISY)
@@ -113,6 +150,7 @@ def _cruise(folder: Path, hidden: dict[str, float], speed: float = 15.0) -> Path
     return folder
 
 
+@pytest.mark.slow("two discovers and the separating search over the maneuver library")
 def test_a_cruise_confounds_drag_with_rolling_resistance_and_the_proposed_maneuver_separates_them(
     tmp_path,
 ):

@@ -79,6 +79,7 @@ def test_navigator_policy_completes_a_short_course_through_the_env():
                           "terminal"}  # fmt: skip
 
 
+@pytest.mark.slow("thousands of environment steps")
 def test_random_actions_for_thousands_of_steps_give_no_nan():
     env = gym.make(ENV_ID, course="random", random_length=100.0, max_episode_time=30.0,
                    action_type="six", randomise={"friction": 0.2, "speed": 0.3})  # fmt: skip
@@ -106,6 +107,7 @@ def test_resets_reuse_the_pybullet_world():
     env.close()
 
 
+@pytest.mark.slow("subprocess vector envs of both libraries")
 def test_works_under_gymnasium_and_sb3_vector_envs():
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
@@ -129,6 +131,7 @@ def test_bad_options_are_refused():
         gym.make(ENV_ID, course="flat", action_type="joystick")
 
 
+@pytest.mark.train("a short SB3 training per shipped config")
 @pytest.mark.parametrize("config", ["ppo.yaml", "ppo_residual.yaml"])
 def test_training_smoke_run_saves_a_model_that_loads_and_predicts(tmp_path, config):
     import train

@@ -158,6 +158,7 @@ def test_mirrored_labels_are_the_mirror_images_of_the_states_and_actions():
     np.testing.assert_allclose(states[1][perm] * sign, states[0], rtol=1e-6)  # an involution
 
 
+@pytest.mark.train("DAgger rounds of navigator labels and training")
 @pytest.mark.parametrize("mirror", [False, True])
 def test_dagger_clones_the_navigator_on_a_course_it_never_saw(tmp_path, mirror):
     import train

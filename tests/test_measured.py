@@ -37,6 +37,7 @@ def skid_run(tmp_path_factory) -> Path:
     return write_result(run_scenario("skid-turn", opts), out)
 
 
+@pytest.mark.slow("every scenario run and replayed")
 def test_every_run_is_a_measured_test_its_replay_reproduces(tmp_path):
     """A navigator course run (commands at 20 Hz, between the 50 Hz log rows) and a maneuver
     that switches input kinds (torque, then speed targets) replay to round-off."""
@@ -60,6 +61,7 @@ def test_every_run_is_a_measured_test_its_replay_reproduces(tmp_path):
     assert [s["kind"] for s in spec["inputs"]] == ["side_torque", "side_speed"]
 
 
+@pytest.mark.slow("a run degraded and replayed at a noisy odd rate")
 def test_noisy_resampled_run_compares_at_its_noise_floor(skid_run, tmp_path):
     """Resampled at 37.3 Hz with jitter, 10% dropouts and 2% noise on eight channels: the gap
     is the noise floor, and the floor estimate is within a factor 1.5 of the noise added."""
@@ -231,6 +233,7 @@ def _as_hidden_truth(result: ScenarioResult, out: Path, noisy: Path, channels) -
     return noisy
 
 
+@pytest.mark.slow("a two-parameter fit: tens of replays")
 def test_calibrate_recovers_a_hidden_payload_and_rolling_resistance(tmp_path):
     channels = ["vx_m_s", "x_m", "pitch_deg", "motor_LM_torque_nm", "motor_LF_torque_nm",
                 "battery_current_a"]  # fmt: skip
@@ -250,6 +253,7 @@ def test_calibrate_recovers_a_hidden_payload_and_rolling_resistance(tmp_path):
     assert not fit.confounded
 
 
+@pytest.mark.slow("a two-parameter fit of a steady run")
 def test_one_steady_summary_cannot_separate_mass_from_rolling_resistance(tmp_path):
     """A cruise's mean motor torques carry only (f_r + c)(m + m_p): the fit reports the two
     as confounded."""
@@ -275,6 +279,7 @@ def test_one_steady_summary_cannot_separate_mass_from_rolling_resistance(tmp_pat
     assert fit.confounded == [["effects.payload.mass_kg", "effects.rolling_resistance.coefficient"]]
 
 
+@pytest.mark.slow("a calibrate run end to end: tens of replays")
 def test_calibrate_command_writes_the_fitted_vehicle(tmp_path, skid_run, capsys):
     test_dir = tmp_path / "t"
     shutil.copytree(skid_run, test_dir)

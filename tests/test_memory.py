@@ -4,12 +4,15 @@ shape: before the ground tile, every procedural course leaked ~125 MB)."""
 
 from __future__ import annotations
 
+import pytest
+
 from skidsteer_env.perf_memory import reset_growth
 
 RESETS = 300
 MAX_GROWTH_MB = 20.0
 
 
+@pytest.mark.slow("hundreds of resets to see memory growth above noise")
 def test_procedural_course_resets_do_not_grow_memory():
     """At the training setting's 300 m (the heap's fragmentation shows with arrays of that size:
     it grew 123 MB over 300 resets before the heap was trimmed at a new course)."""
@@ -17,6 +20,7 @@ def test_procedural_course_resets_do_not_grow_memory():
     assert figures["growth_mb"] < MAX_GROWTH_MB, figures
 
 
+@pytest.mark.slow("hundreds of resets to see memory growth above noise")
 def test_mass_randomised_resets_do_not_grow_memory():
     """A new vehicle every reset (and a new course, kept short for time)."""
     options = {"random_length": 60.0, "randomise": {"mass": 0.1, "cg_height": 0.05}}
@@ -24,6 +28,7 @@ def test_mass_randomised_resets_do_not_grow_memory():
     assert figures["growth_mb"] < MAX_GROWTH_MB, figures
 
 
+@pytest.mark.slow("the largest course built in a fresh process")
 def test_course_worlds_are_lean():
     """The largest course in a fresh process: memory per environment under 600 MB (its first
     reset time is a benchmark figure, `skidsteer perf --memory`, not asserted here: timings on

@@ -105,6 +105,7 @@ def _broken_env():
     return gym.make(ENV_ID, course="flat", random_difficulty=1.5)
 
 
+@pytest.mark.slow("subprocess vector envs started and one killed")
 def test_a_vector_env_worker_failure_names_the_env_and_the_cause():
     from skidsteer_env.envs.vector import CheckedSubprocVecEnv, VecEnvWorkerError
 

@@ -132,6 +132,7 @@ def test_shipped_fit_is_the_calibrated_vehicle(calibrated):
     assert again.terms["total"] == pytest.approx(record["best"]["objective"]["total"], rel=0.02)
 
 
+@pytest.mark.slow("a fit over skid-turn replays")
 def test_a_short_fit_of_the_gear_alone_moves_the_yaw_to_the_target_and_is_recorded(
     calibrated, tmp_path
 ):

@@ -248,6 +248,7 @@ def test_pareto_front_keeps_the_runs_no_other_beats_on_both():
 # -- running studies ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow("starts a Ray cluster and runs the study twice")
 def test_local_and_ray_backends_give_the_same_table(tmp_path, capsys):
     study = write_study(tmp_path / "flat.yaml", FLAT_2X2)
     local = run(study, backend="local", jobs=2, out=tmp_path / "local", progress=False)
@@ -276,6 +277,7 @@ def test_local_and_ray_backends_give_the_same_table(tmp_path, capsys):
     assert {r["pid"] for r in results(tmp_path / "local").values()}.isdisjoint({os.getpid()})
 
 
+@pytest.mark.slow("a study killed in a subprocess and resumed")
 def test_a_killed_study_resumes_and_ends_with_every_run_exactly_once(tmp_path):
     durations = [15.0, 16.0, 17.0, 18.0, 19.0, 20.0]  # ~0.5 s each: the kill lands mid-study
     study = write_study(tmp_path / "settle.yaml", settle_study(durations))
@@ -313,6 +315,7 @@ def test_a_killed_study_resumes_and_ends_with_every_run_exactly_once(tmp_path):
     assert len(after) == len(durations)
 
 
+@pytest.mark.slow("a study of several whole runs")
 def test_a_failing_run_is_reported_and_the_others_finish(tmp_path, capsys):
     study = write_study(tmp_path / "s.yaml", settle_study([0.5, "not-a-number", 0.6]))
     out = tmp_path / "out"

@@ -66,6 +66,7 @@ def _mass_fit(tests):
     return calibrate(tests, params, jobs=2, max_evaluations=12)
 
 
+@pytest.mark.slow("two field tests and a calibration with per-test fits")
 def test_a_fit_the_model_cannot_represent_says_so_or_holds_the_truth(tmp_path):
     """A payload behind and above the CG, fitted as chassis mass: the CG shift the model cannot
     represent must widen the interval over the truth or make the report say so."""
@@ -78,6 +79,7 @@ def test_a_fit_the_model_cannot_represent_says_so_or_holds_the_truth(tmp_path):
     assert set(cal.per_test["chassis.mass"]) == {"accel_coast-30", "skid_turn-31"}
 
 
+@pytest.mark.slow("two field tests and a calibration with per-test fits")
 def test_tests_that_agree_give_a_statistical_interval_around_the_truth(tmp_path):
     """A mass the test does not state (an untold parameter, nothing the model lacks): each test
     alone agrees, no residual keeps structure, and the interval holds the truth."""

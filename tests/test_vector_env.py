@@ -195,6 +195,7 @@ def test_sb3_vec_env_matches_the_single_environment_and_trains_ppo():
     venv.close()
 
 
+@pytest.mark.slow("worker processes of several vehicles each")
 def test_processes_times_vehicles_match_and_name_a_failed_environment():
     import multiprocessing as mp
 
@@ -243,6 +244,7 @@ def test_batched_info_is_gymnasiums_add_info_in_one_pass():
     assert _same_arrays(batched_info(infos), expected)
 
 
+@pytest.mark.train("one PPO training per vector layout")
 def test_train_learns_the_same_policy_in_every_layout(tmp_path):
     """Environment k has the same seed and the same place in the rollout whichever process
     holds it: a PPO run is bit for bit the same with all environments in the learner's process

@@ -88,6 +88,7 @@ def test_a_run_folder_replays_its_recorded_poses(tmp_path):
                                  + memory.pose(memory.time[4]).position))  # fmt: skip
 
 
+@pytest.mark.slow("renders and encodes hundreds of frames")
 def test_a_ten_second_video_decodes_with_its_frames_and_size(tmp_path):
     imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
     from skidsteer_env.view.video import render_video
@@ -148,6 +149,7 @@ def _projected_box(camera: Camera, view, corners: np.ndarray) -> tuple[float, ..
     return cols.min(), cols.max(), rows.min(), rows.max()
 
 
+@pytest.mark.slow("a course scene built and rendered")
 def test_a_course_frame_shows_vehicle_terrain_and_sky_apart():
     """Chase camera on churchville-b: the vehicle's pixels lie where its body projects and are
     olive, not the lean clay's brown; the terrain is soil-coloured with no white or sky-blue
@@ -194,6 +196,7 @@ def test_a_course_frame_shows_vehicle_terrain_and_sky_apart():
     assert s_rgb[2] > s_rgb[0] + 30
 
 
+@pytest.mark.slow("two scenes built and rendered")
 def test_a_rebuilt_scene_draws_what_a_new_scene_draws():
     """Far along the course the scene builds its world again: the picture is the one a scene
     made there draws (no texture of the first patch left on the second: PyBullet keeps loaded

@@ -54,7 +54,9 @@ def make_test(folder: Path, maneuver: Maneuver, hidden: dict[str, float], seed: 
                            sim=SimConfig(time_step=dt, log_rate=1.0 / dt),
                            params=dict(params))  # fmt: skip
     truth = folder.with_name(folder.name + "-truth")
-    write_result(run_scenario(name, opts), truth)
+    result = run_scenario(name, opts)
+    result.plots = {}  # a measured test is its data: the scenario's figures cost half the time
+    write_result(result, truth)
     spec = yaml.safe_load((truth / "test.yaml").read_text())
     spec["overrides"] = {}
     (truth / "test.yaml").write_text(yaml.safe_dump(spec, sort_keys=False))
