@@ -76,6 +76,7 @@ class CoreStep:
         n = WHEELS.count
         self.torque_request = np.zeros(n)  # the request of this substep (st.torque_request)
         self.friction = np.zeros(n)  # friction brake capacities the drivetrain asks for
+        self.wanted = np.zeros(n)  # the wheel torques asked of the power system, brakes in
         power = self.drivetrain.power
         self.power_out = np.zeros((2, n))
         self.workspace = power._ws if power is not None else np.zeros(1)
@@ -125,8 +126,8 @@ class CoreStep:
             st.ground, t.params, t.soil, t.tread, t.out, t.scratch, t.force, t.point, t.couple,
             st.arm_angle, st.arm_rate, s.params, s.out, s.arm_torque,
             WHEELS.side, st.spin_rate, d.integral, d.kp, d.ki, d.max_torque, self.torque_request,
-            power is not None, self.workspace, self.power_out, drivetrain._fade, self.friction,
-            drivetrain.torque,
+            power is not None, self.wanted, self.workspace, self.power_out, drivetrain._fade,
+            self.friction, drivetrain.torque,
             self.aero is not None, self.aero_k, self.aero_offset, self.aero_force,
             self.aero_point,
             loads.arm_joint, loads.spin_joint, loads.couple_parent, loads.parent_wheel,
@@ -164,11 +165,12 @@ def core_kernel(
     ground, t_params, soil, tread, t_out, t_scratch, t_force, t_point, t_couple,
     arm_angle, arm_rate, s_params, s_out, arm_torque,
     side, spin_rate, integral, kp, ki, limit, torque_request,
-    has_power, ws, power_out, fade, friction, torque,
+    has_power, wanted, ws, power_out, fade, friction, torque,
     has_aero, aero_k, aero_offset, aero_force, aero_point,
     arm_joint, spin_joint, couple_parent, parent_wheel, joint_total, parent_total, parent_couple,
 ):  # fmt: skip
-    """The core chain of one substep (module docstring), in the element loop's order."""
+    """The core chain of one substep (module docstring), in the element loop's order; the
+    torques asked of the power system go to the buffer ``wanted`` (6,), N m at the wheels."""
     if close:
         close_step(ledger, loads, joints, wheels, chassis, dt)
     tire_kernel(wheels, ground, t_params, soil, tread, t_out, t_scratch, t_force, t_point,
@@ -178,9 +180,9 @@ def core_kernel(
         _speed_pi(left, right, side, spin_rate, integral, kp, ki, limit, dt, torque_request)
     n = torque.shape[0]
     if has_power:
-        wanted = torque_request.copy()
-        if braking:  # a braking torque against each wheel's rotation
-            for i in range(n):
+        for i in range(n):
+            wanted[i] = torque_request[i]
+            if braking:  # a braking torque against each wheel's rotation
                 wanted[i] = torque_request[i] - _sign(spin_rate[i]) * brake[i]
         power_step(wanted, spin_rate, ws, power_out, dt, alpha, decay)
         for i in range(n):

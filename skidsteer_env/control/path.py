@@ -65,6 +65,13 @@ class Path:
         _points_at(self.points, self.seg_dir, self.s, s, out)
         return out
 
+    def points_from(self, s: float, ahead: np.ndarray, x: float, y: float) -> np.ndarray:
+        """Positions (N, 2) at arc lengths ``s + ahead`` (m, ``ahead`` (N,); clamped to the
+        path) less the point (``x``, ``y``) m: where they lie from there, world axes."""
+        out = np.empty((ahead.shape[0], 2))
+        _points_from(self.points, self.seg_dir, self.s, s, ahead, x, y, out)
+        return out
+
     def point_at(self, s: float) -> np.ndarray:
         """Position (2,) at arc length ``s`` (clamped to the path)."""
         return self.points_at(np.array([s], dtype=float))[0]
@@ -80,14 +87,21 @@ class Path:
             return default
         return float(np.interp(s, self.s, self.speeds))
 
+    def speeds_at(self, s: np.ndarray, default: float) -> np.ndarray:
+        """:meth:`speed_at` at each arc length of ``s`` (N,) m: (N,) m/s."""
+        if self.speeds is None:
+            return np.full(s.shape[0], float(default))
+        return np.interp(s, self.s, self.speeds)
+
     def project(self, x: float, y: float, s_hint: float | None = None) -> Projection:
         """Closest point of the path to (x, y), searched near ``s_hint`` when given."""
         if s_hint is None:
-            lo, hi = 0, len(self.seg_len)
+            found = _closest_segment(
+                self.points, self.seg_dir, self.seg_len, 0, len(self.seg_len), x, y
+            )
         else:
-            lo = max(int(np.searchsorted(self.s, s_hint - SEARCH_BACK_M)) - 1, 0)
-            hi = min(int(np.searchsorted(self.s, s_hint + SEARCH_AHEAD_M)) + 1, len(self.seg_len))
-        i, t, lateral = _closest_segment(self.points, self.seg_dir, self.seg_len, lo, hi, x, y)
+            found = _closest_near(self.points, self.seg_dir, self.seg_len, self.s, s_hint, x, y)
+        i, t, lateral = found
         return Projection(float(self.s[i] + t), lateral, float(self.seg_heading[i]), i)
 
     def curvature(self) -> np.ndarray:
@@ -127,14 +141,46 @@ def _closest_segment(
 
 
 @kernel
+def _closest_near(
+    points: np.ndarray,
+    seg_dir: np.ndarray,
+    seg_len: np.ndarray,
+    s_axis: np.ndarray,
+    s_hint: float,
+    x: float,
+    y: float,
+) -> tuple[int, float, float]:
+    """:func:`_closest_segment` over the segments from :data:`SEARCH_BACK_M` behind arc length
+    ``s_hint`` (m) to :data:`SEARCH_AHEAD_M` ahead of it (one more segment at each end)."""
+    n_seg = seg_len.shape[0]
+    lo = max(np.searchsorted(s_axis, s_hint - SEARCH_BACK_M) - 1, 0)
+    hi = min(np.searchsorted(s_axis, s_hint + SEARCH_AHEAD_M) + 1, n_seg)
+    return _closest_segment(points, seg_dir, seg_len, lo, hi, x, y)
+
+
+@kernel
 def _points_at(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray, s: np.ndarray,
                out: np.ndarray) -> None:  # fmt: skip
     """``out[k]``: the point at arc length ``s[k]``, clamped to [0, length] (see point_at)."""
-    n_seg = seg_dir.shape[0]
-    length = s_axis[-1]
     for k in range(s.shape[0]):
-        sk = min(max(s[k], 0.0), length)
-        i, _ = cell(s_axis, 0, n_seg + 1, sk)
-        t = sk - s_axis[i]  # distance along segment i (m)
-        out[k, 0] = points[i, 0] + seg_dir[i, 0] * t
-        out[k, 1] = points[i, 1] + seg_dir[i, 1] * t
+        out[k, 0], out[k, 1] = _point(points, seg_dir, s_axis, s[k])
+
+
+@kernel
+def _points_from(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray, s: float,
+                 ahead: np.ndarray, x: float, y: float, out: np.ndarray) -> None:  # fmt: skip
+    """``out[k]``: the point at arc length ``s + ahead[k]`` less (x, y) (see points_from)."""
+    for k in range(ahead.shape[0]):
+        px, py = _point(points, seg_dir, s_axis, s + ahead[k])
+        out[k, 0] = px - x
+        out[k, 1] = py - y
+
+
+@kernel
+def _point(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray,
+           s: float) -> tuple[float, float]:  # fmt: skip
+    """The point (x, y) m at arc length ``s`` m, clamped to [0, length]."""
+    sk = min(max(s, 0.0), s_axis[-1])
+    i, _ = cell(s_axis, 0, seg_dir.shape[0] + 1, sk)
+    t = sk - s_axis[i]  # distance along segment i (m)
+    return points[i, 0] + seg_dir[i, 0] * t, points[i, 1] + seg_dir[i, 1] * t

@@ -132,6 +132,8 @@ OBS_SIZE = 27  # 29 with action_type="residual", more with observation_extras
 SENSED = slice(0, OBS_SIZE)  # the entries observation noise applies to
 NUMERICAL_FAILURE = "numerical failure"
 INTEGRAL_LIMITS = np.array([10.0, 5.0])  # speed error (m/s) x s, lateral error (m) x s
+_INTEGRAL_LIMITS = tuple(INTEGRAL_LIMITS.tolist())  # the same, as floats for the step
+_ATTITUDE_FREE = math.radians(15.0)  # roll or pitch the attitude term lets pass, rad
 REWARD_TERMS = (
     "progress", "cross_track", "cross_track_per_metre", "heading", "energy", "attitude",
     "action_rate", "overspeed", "underspeed",
@@ -166,6 +168,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self.observation_space = gym.spaces.Box(-10.0, 10.0, shape=(n_obs,), dtype=np.float32)
         self._fixed_course: Course | None = None
         self._lookahead = np.array(LOOKAHEAD_M)
+        self._rotation = np.empty((2, 2))  # the look-ahead's world-to-body rotation
         if cfg.course != "random":
             course = load_course(cfg.course)
             if cfg.max_distance is not None:
@@ -206,6 +209,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self.target_speed = float(min(max((cfg.target_speed or course.default_speed) * scale,
                                           0.5), 25.0))  # fmt: skip
         self.path = self._speed_path(course.path, scale)
+        self._target_at = (math.nan, math.nan)  # (s m, speed target m/s there)
         self.target_length = min(course.length_m, cfg.max_distance or math.inf)
         self.navigator = Navigator(self.path, self.sim.cfg, speed=self.target_speed)
         sim_seed = int(rng.integers(0, 2**31 - 1))
@@ -313,15 +317,9 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
     def step(self, action: np.ndarray):
         if self.sim is None:
             raise RuntimeError("call reset() before step()")
-        cfg, sim = self.config, self.sim
+        sim = self.sim
         a = self._checked_action(action)
-        max_torque = sim.cfg.drive.max_wheel_torque
-        torque = a.astype(float) * max_torque
-        if self.residual:
-            torque = self._base_torque + cfg.residual_scale * torque
-            torque = np.clip(torque, -max_torque, max_torque)
-        wheel = WHEELS.sides(torque[0], torque[1]) if a.shape[0] == 2 else torque
-        sim.step(DriveCommand(wheel_torque=wheel), self._substeps)
+        sim.step(DriveCommand(wheel_torque=self._wheel_torque(a)), self._substeps)
         dt = self._substeps * sim.dt
         self.episode_time += dt
         problem = state_problem(sim)
@@ -331,39 +329,18 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         energy_j = max(bus, 0.0) * dt
         self._bus_energy += energy_j
         self._update_tracking()
-        e, st = self.navigator.errors, sim.state
-        # progress beyond the speed target earns nothing: the target is the task, not a floor
-        target = self.speed_target
-        gained = e.s - self._s_prev
-        progress = min(gained, target * dt)
-        progress_fraction = progress / (target * dt)
-        advance = max(progress_fraction, 0.0)  # of a step at the target; 0 going back
-        self._s_prev = e.s
-        roll, pitch = float(st.rpy[0]), float(st.rpy[1])
-        excess = max(abs(roll) - math.radians(15.0), 0) + max(abs(pitch) - math.radians(15.0), 0)
-        w = cfg.reward
-        terms = {
-            "progress": w.progress * progress_fraction,
-            "cross_track": -w.cross_track * abs(e.cross_track),
-            "cross_track_per_metre": -w.cross_track_per_metre * abs(e.cross_track) * advance,
-            "heading": -w.heading * abs(e.heading),
-            "energy": -w.energy * energy_j / 1e5,
-            "attitude": -w.attitude * excess,
-            "action_rate": -w.action_rate * float(np.sum((a - self._prev_action) ** 2)),
-            "overspeed": -w.overspeed * max(gained - target * dt, 0.0) / (target * dt),
-            "underspeed": -w.underspeed * max(target * dt - gained, 0.0) / (target * dt),
-            "terminal": 0.0,
-        }
+        gained = self.navigator.errors.s - self._s_prev
+        terms = self._reward_terms(a, gained, energy_j, dt)
+        self._s_prev = self.navigator.errors.s
         self._prev_action = a
-        errors = (target - gained / dt, e.cross_track)
-        self._integrals = np.clip(self._integrals + np.multiply(errors, dt), -INTEGRAL_LIMITS,
-                                  INTEGRAL_LIMITS)  # fmt: skip
+        self._integrate_errors(gained, dt)
         # the same end conditions as ``skidsteer run`` (completed, rollover, left the course,
         # stuck), the time limit being a truncation
         ended = self.monitor(sim)
         truncated = ended and self.monitor.reason == "time limit"
         terminated = ended and not truncated
         outcome = self.monitor.reason if terminated else None
+        w = self.config.reward
         if outcome == "completed":
             terms["terminal"] = w.terminal
         elif outcome is not None:
@@ -375,6 +352,48 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, truncated, info
+
+    def _wheel_torque(self, a: np.ndarray) -> np.ndarray:
+        """The wheel torques (6,) N m of the checked action ``a`` (module docstring: Action)."""
+        max_torque = self.sim.cfg.drive.max_wheel_torque
+        torque = a.astype(float) * max_torque
+        if self.residual:
+            torque = self._base_torque + self.config.residual_scale * torque
+            torque = np.minimum(np.maximum(torque, -max_torque), max_torque)
+        return torque[WHEELS.side] if a.shape[0] == 2 else torque
+
+    def _reward_terms(
+        self, a: np.ndarray, gained: float, energy_j: float, dt: float
+    ) -> dict[str, float]:
+        """The reward terms of a step (module docstring: Reward) that gained ``gained`` m along
+        the path, drew ``energy_j`` J from the bus and lasted ``dt`` s; ``terminal`` 0."""
+        e, st, w = self.navigator.errors, self.sim.state, self.config.reward
+        # progress beyond the speed target earns nothing: the target is the task, not a floor
+        planned = self.speed_target * dt  # m at the target
+        progress_fraction = min(gained, planned) / planned
+        advance = max(progress_fraction, 0.0)  # of a step at the target; 0 going back
+        roll, pitch = float(st.rpy[0]), float(st.rpy[1])
+        excess = max(abs(roll) - _ATTITUDE_FREE, 0) + max(abs(pitch) - _ATTITUDE_FREE, 0)
+        cross = abs(e.cross_track)
+        return {
+            "progress": w.progress * progress_fraction,
+            "cross_track": -w.cross_track * cross,
+            "cross_track_per_metre": -w.cross_track_per_metre * cross * advance,
+            "heading": -w.heading * abs(e.heading),
+            "energy": -w.energy * energy_j / 1e5,
+            "attitude": -w.attitude * excess,
+            "action_rate": -w.action_rate * float(np.sum((a - self._prev_action) ** 2)),
+            "overspeed": -w.overspeed * max(gained - planned, 0.0) / planned,
+            "underspeed": -w.underspeed * max(planned - gained, 0.0) / planned,
+            "terminal": 0.0,
+        }
+
+    def _integrate_errors(self, gained: float, dt: float) -> None:
+        """Add a step of ``dt`` s that gained ``gained`` m to the error integrals (speed error,
+        m/s x s; lateral error, m x s), each clamped to +-its limit."""
+        errors = (self.speed_target - gained / dt, self.navigator.errors.cross_track)
+        for k, (error, limit) in enumerate(zip(errors, _INTEGRAL_LIMITS, strict=True)):
+            self._integrals[k] = min(max(self._integrals[k] + error * dt, -limit), limit)
 
     def _checked_action(self, action: Any) -> np.ndarray:
         """The action as float32 of the action space's shape, clipped to [-1, 1]; a ValueError
@@ -388,9 +407,11 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             ) from None
         if a.size != shape[0]:
             raise ValueError(f"action must be {shape[0]} numbers in [-1, 1], got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite numbers in [-1, 1], got {a.ravel().tolist()}")
-        return np.clip(a.reshape(shape), -1.0, 1.0)
+        values = a.ravel().tolist()
+        if not all(map(math.isfinite, values)):
+            raise ValueError(f"action must be finite numbers in [-1, 1], got {values}")
+        # np.clip's values for a fraction of its call (its Python dispatch)
+        return np.minimum(np.maximum(a.reshape(shape), -1.0), 1.0)
 
     def _failure(self, problem: str):
         """The step that ends an episode whose state went non-finite or unphysical: terminated,
@@ -441,25 +462,25 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
 
     @property
     def speed_target(self) -> float:
-        """The speed target (m/s) where the vehicle is on the path."""
-        return self.path.speed_at(self.navigator.errors.s, self.target_speed)
+        """The speed target (m/s) where the vehicle is on the path (looked up once for each
+        place: a step asks for it several times)."""
+        s = self.navigator.errors.s
+        if s != self._target_at[0]:  # (NaN at the start of an episode)
+            self._target_at = (s, self.path.speed_at(s, self.target_speed))
+        return self._target_at[1]
 
     # ------------------------------------------------------------------ observation
     def _observation(self) -> np.ndarray:
-        st, e = self.sim.state, self.navigator.errors
-        yaw = float(st.rpy[2])
-        c, s = math.cos(yaw), math.sin(yaw)
-        rel = self.path.points_at(e.s + self._lookahead) - st.position[:2]
-        ahead = (rel @ np.array([[c, -s], [s, c]]) / 30.0).ravel()  # body frame, x y per point
-        soc = self.sim.power.battery.soc if self.sim.power is not None else 1.0
+        """The observation (module docstring), float32 (n_obs,)."""
+        st, e, power = self.sim.state, self.navigator.errors, self.sim.power
         obs = np.empty(self.observation_space.shape[0])  # filled in the documented order
         vb, om, rpy = st.velocity_body, st.omega_body, st.rpy
         obs[:9] = (vb[0] / 25.0, vb[1] / 5.0, om[2], rpy[0] / 0.5, rpy[1] / 0.5, om[0], om[1],
                    e.cross_track / 5.0, e.heading / math.pi)  # fmt: skip
-        obs[9:19] = ahead
+        obs[9:19] = self._look_ahead(st, e.s)
         obs[19] = self.speed_target / 25.0
-        obs[20:26] = st.wheel_speed / 60.0
-        obs[26] = soc
+        np.divide(st.wheel_speed, 60.0, out=obs[20:26])
+        obs[26] = power.battery.soc if power is not None else 1.0
         if self._noise_rng is not None:
             obs[SENSED] += self._noise_rng.normal(0.0, self.config.observation_noise, OBS_SIZE)
         n = OBS_SIZE
@@ -470,7 +491,21 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             value = self._extra(name)
             obs[n : n + len(value)] = value
             n += len(value)
-        return np.clip(obs, -10.0, 10.0, out=obs).astype(np.float32)
+        # np.clip's values for a fraction of its call (its Python dispatch)
+        np.minimum(np.maximum(obs, -10.0, out=obs), 10.0, out=obs)
+        return obs.astype(np.float32)
+
+    def _look_ahead(self, st: Any, s: float) -> np.ndarray:
+        """The path at :data:`LOOKAHEAD_M` ahead of arc length ``s`` (m) as seen from the
+        vehicle in state ``st``: (10,), x and y of each point in the body frame, / 30 m."""
+        position = st.position
+        rel = self.path.points_from(s, self._lookahead, float(position[0]), float(position[1]))
+        yaw = float(st.rpy[2])
+        c, s = math.cos(yaw), math.sin(yaw)
+        rotation = self._rotation  # world to body frame, for (row) vectors on its left
+        rotation[0, 0] = rotation[1, 1] = c
+        rotation[0, 1], rotation[1, 0] = -s, s
+        return (rel @ rotation / 30.0).ravel()
 
     def _extra(self, name: str) -> np.ndarray:
         """An ``observation_extras`` entry, scaled (see the module docstring)."""
@@ -479,7 +514,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         if name == "error_integrals":
             return self._integrals / INTEGRAL_LIMITS
         s = self.navigator.errors.s + self._lookahead
-        return np.array([self.path.speed_at(float(x), self.target_speed) for x in s]) / 25.0
+        return self.path.speeds_at(s, self.target_speed) / 25.0
 
     def mirror_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """This environment's :func:`mirror_maps` (its action type and observation extras)."""

@@ -65,7 +65,8 @@ class WheelDrive:
         """Wheel torques (6,) N m for ``command`` given wheel speeds (6,) rad/s."""
         if command.wheel_torque is not None:
             torque = np.asarray(command.wheel_torque, dtype=float)
-            return np.clip(torque, -self.max_torque, self.max_torque)
+            # np.clip's values for a fraction of its call (its Python dispatch)
+            return np.minimum(np.maximum(torque, -self.max_torque), self.max_torque)
         if command.side_speed is None:
             return np.zeros_like(wheel_speed)
         left, right = command.side_speed
@@ -78,10 +79,18 @@ class WheelDrive:
 
     def brakes(self, command: DriveCommand) -> np.ndarray:
         """Friction-brake torque capacity (6,) N m, limited by the brake's rating."""
+        if type(command.brake_torque) is float:  # one capacity for every wheel: no broadcast
+            return self._uniform_brakes(command.brake_torque)
         brake = np.broadcast_to(np.asarray(command.brake_torque, dtype=float), (WHEELS.count,))
         if np.any(brake < 0):
             raise ValueError("brake_torque must be >= 0")
         return np.minimum(brake, self.cfg.max_brake_torque)
+
+    def _uniform_brakes(self, brake: float) -> np.ndarray:
+        """:meth:`brakes` of one capacity ``brake`` (N m) on every wheel."""
+        if brake < 0:
+            raise ValueError("brake_torque must be >= 0")
+        return np.full(WHEELS.count, min(brake, self.cfg.max_brake_torque), dtype=float)
 
 
 class DriveRequest(ForceElement):
