@@ -19,6 +19,7 @@ calls.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -90,6 +91,8 @@ class CoreStep:
         self._speed_mode = False
         self._soil = self._call = None
         self._fixed: tuple = ()
+        self._factors = (math.nan, math.nan)  # the power system's (alpha, decay) of _args
+        self._args: tuple[tuple, tuple] | None = None  # the kernel's (close off, on) arguments
 
     def run(self, close: bool) -> None:
         """One substep's computation (the loads written, summed and kept for the ledger);
@@ -98,14 +101,13 @@ class CoreStep:
         if request.sim.command is not request._last:
             self._new_command(st)
         power = drivetrain.power
-        if power is not None:
-            alpha, decay = power.motors._factors(st.dt)
-        else:
-            alpha = decay = 0.0
+        factors = power.motors._factors(st.dt) if power is not None else (0.0, 0.0)
         if self.tires.soil is not self._soil:
             self._soil, self._call, self._fixed = self.tires.soil, core_kernel, self._buffers()
-        args = (close, st.braking, st.brake_request, alpha, decay, self._speed_mode,
-                self._left, self._right, *self._fixed)  # fmt: skip
+            self._args = None
+        if self._args is None or factors != self._factors:
+            self._factors, self._args = factors, self._arguments(st, *factors)
+        args = self._args[close]
         self._call(*args)
         if self._call is core_kernel:
             self._call = _entry_point(core_kernel, args)
@@ -134,9 +136,17 @@ class CoreStep:
             loads.joint_total, loads.parent_total, loads.parent_couple,
         )  # fmt: skip
 
+    def _arguments(self, st: SubstepState, alpha: float, decay: float) -> tuple[tuple, tuple]:
+        """:func:`core_kernel`'s arguments for this command, soil and power-system factors, with
+        ``close`` off and on (made again only when one of them changes)."""
+        rest = (st.braking, st.brake_request, alpha, decay, self._speed_mode, self._left,
+                self._right, *self._fixed)  # fmt: skip
+        return (False, *rest), (True, *rest)
+
     def _new_command(self, st: SubstepState) -> None:
         """The request's view of a new command: its brakes, and its torques or speed targets."""
         request = self.request
+        self._args = None
         fixed = request.take_command(st)
         self._speed_mode = fixed is None
         if fixed is None:
