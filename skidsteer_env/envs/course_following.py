@@ -382,7 +382,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             "heading": -w.heading * abs(e.heading),
             "energy": -w.energy * energy_j / 1e5,
             "attitude": -w.attitude * excess,
-            "action_rate": -w.action_rate * float(np.sum((a - self._prev_action) ** 2)),
+            "action_rate": -w.action_rate * float(np.add.reduce((a - self._prev_action) ** 2)),
             "overspeed": -w.overspeed * max(gained - planned, 0.0) / planned,
             "underspeed": -w.underspeed * max(planned - gained, 0.0) / planned,
             "terminal": 0.0,

@@ -14,6 +14,7 @@ no load itself. Effects of the request stage (a torque lag) act on what it publi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,6 +58,7 @@ class WheelDrive:
         self.max_torque = cfg.max_wheel_torque
         self.kp, self.ki = cfg.speed_controller.kp, cfg.speed_controller.ki
         self.integral = np.zeros(n)
+        self._uniform = (math.nan, np.zeros(n))  # the last uniform capacity (N m), its array
 
     def reset(self) -> None:
         self.integral[:] = 0.0
@@ -87,10 +89,16 @@ class WheelDrive:
         return np.minimum(brake, self.cfg.max_brake_torque)
 
     def _uniform_brakes(self, brake: float) -> np.ndarray:
-        """:meth:`brakes` of one capacity ``brake`` (N m) on every wheel."""
+        """:meth:`brakes` of one capacity ``brake`` (N m) on every wheel: the same array while
+        the capacity repeats (a command is made every control step; readers never write it,
+        and a read-only flag would make the core kernel compile for another type)."""
         if brake < 0:
             raise ValueError("brake_torque must be >= 0")
-        return np.full(WHEELS.count, min(brake, self.cfg.max_brake_torque), dtype=float)
+        last = self._uniform[0]
+        if brake != last or math.copysign(1.0, brake) != math.copysign(1.0, last):
+            capacity = np.full(WHEELS.count, min(brake, self.cfg.max_brake_torque), dtype=float)
+            self._uniform = (brake, capacity)
+        return self._uniform[1]
 
 
 class DriveRequest(ForceElement):
@@ -114,8 +122,9 @@ class DriveRequest(ForceElement):
         return its fixed wheel torques (None: speed targets, tracked every substep)."""
         cmd = self.sim.command
         self._last = cmd
-        st.brake_request = self.drive.brakes(cmd)
-        st.braking = bool(st.brake_request.any())
+        brakes = self.drive.brakes(cmd)
+        if brakes is not st.brake_request:  # (a repeated capacity comes as the same array)
+            st.brake_request, st.braking = brakes, bool(brakes.any())
         fixed = cmd.wheel_torque is not None or cmd.side_speed is None
         self._fixed = self.drive.torques(cmd, st.spin_rate, st.dt) if fixed else None
         return self._fixed
