@@ -50,6 +50,19 @@ def test_points_along_the_path_lie_on_it_at_their_arc_length():
     np.testing.assert_allclose(pts[-1], path.points[-1], atol=1e-9)  # clamped at the end
 
 
+def test_the_look_ahead_and_the_windowed_projection_agree_with_the_plain_ones():
+    path = _l_path()
+    ahead = np.array([5.0, 10.0, 15.0, 20.0, 25.0])
+    for s, x, y in ((0.0, 0.5, -0.3), (28.0, 27.0, 1.0), (path.length - 7.0, 3.0, 4.0)):
+        expected = path.points_at(s + ahead) - np.array([x, y])
+        assert np.array_equal(path.points_from(s, ahead, x, y), expected)
+        point = path.points_at(np.array([s]))[0] + [0.2, -0.1]
+        near, full = path.project(*point, s_hint=s), path.project(*point)
+        assert (near.s, near.lateral, near.index) == (full.s, full.lateral, full.index)
+    # a hint keeps the search near it: from the far end, the start of the path is out of reach
+    assert path.project(0.0, 0.0, s_hint=path.length).s > path.length - 60.0
+
+
 @pytest.mark.parametrize(("speed", "rms_bound"), [(5.0, 0.15), (10.0, 0.35)])
 def test_navigator_tracks_a_curve_smoothly(speed, rms_bound):
     path = _l_path()
