@@ -19,6 +19,7 @@ calls.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -76,6 +77,7 @@ class CoreStep:
         n = WHEELS.count
         self.torque_request = np.zeros(n)  # the request of this substep (st.torque_request)
         self.friction = np.zeros(n)  # friction brake capacities the drivetrain asks for
+        self.wanted = np.zeros(n)  # the wheel torques asked of the power system, brakes in
         power = self.drivetrain.power
         self.power_out = np.zeros((2, n))
         self.workspace = power._ws if power is not None else np.zeros(1)
@@ -89,6 +91,8 @@ class CoreStep:
         self._speed_mode = False
         self._soil = self._call = None
         self._fixed: tuple = ()
+        self._factors = (math.nan, math.nan)  # the power system's (alpha, decay) of _args
+        self._args: tuple[tuple, tuple] | None = None  # the kernel's (close off, on) arguments
 
     def run(self, close: bool) -> None:
         """One substep's computation (the loads written, summed and kept for the ledger);
@@ -97,14 +101,13 @@ class CoreStep:
         if request.sim.command is not request._last:
             self._new_command(st)
         power = drivetrain.power
-        if power is not None:
-            alpha, decay = power.motors._factors(st.dt)
-        else:
-            alpha = decay = 0.0
+        factors = power.motors._factors(st.dt) if power is not None else (0.0, 0.0)
         if self.tires.soil is not self._soil:
             self._soil, self._call, self._fixed = self.tires.soil, core_kernel, self._buffers()
-        args = (close, st.braking, st.brake_request, alpha, decay, self._speed_mode,
-                self._left, self._right, *self._fixed)  # fmt: skip
+            self._args = None
+        if self._args is None or factors != self._factors:
+            self._factors, self._args = factors, self._arguments(st, *factors)
+        args = self._args[close]
         self._call(*args)
         if self._call is core_kernel:
             self._call = _entry_point(core_kernel, args)
@@ -125,17 +128,25 @@ class CoreStep:
             st.ground, t.params, t.soil, t.tread, t.out, t.scratch, t.force, t.point, t.couple,
             st.arm_angle, st.arm_rate, s.params, s.out, s.arm_torque,
             WHEELS.side, st.spin_rate, d.integral, d.kp, d.ki, d.max_torque, self.torque_request,
-            power is not None, self.workspace, self.power_out, drivetrain._fade, self.friction,
-            drivetrain.torque,
+            power is not None, self.wanted, self.workspace, self.power_out, drivetrain._fade,
+            self.friction, drivetrain.torque,
             self.aero is not None, self.aero_k, self.aero_offset, self.aero_force,
             self.aero_point,
             loads.arm_joint, loads.spin_joint, loads.couple_parent, loads.parent_wheel,
             loads.joint_total, loads.parent_total, loads.parent_couple,
         )  # fmt: skip
 
+    def _arguments(self, st: SubstepState, alpha: float, decay: float) -> tuple[tuple, tuple]:
+        """:func:`core_kernel`'s arguments for this command, soil and power-system factors, with
+        ``close`` off and on (made again only when one of them changes)."""
+        rest = (st.braking, st.brake_request, alpha, decay, self._speed_mode, self._left,
+                self._right, *self._fixed)  # fmt: skip
+        return (False, *rest), (True, *rest)
+
     def _new_command(self, st: SubstepState) -> None:
         """The request's view of a new command: its brakes, and its torques or speed targets."""
         request = self.request
+        self._args = None
         fixed = request.take_command(st)
         self._speed_mode = fixed is None
         if fixed is None:
@@ -164,11 +175,12 @@ def core_kernel(
     ground, t_params, soil, tread, t_out, t_scratch, t_force, t_point, t_couple,
     arm_angle, arm_rate, s_params, s_out, arm_torque,
     side, spin_rate, integral, kp, ki, limit, torque_request,
-    has_power, ws, power_out, fade, friction, torque,
+    has_power, wanted, ws, power_out, fade, friction, torque,
     has_aero, aero_k, aero_offset, aero_force, aero_point,
     arm_joint, spin_joint, couple_parent, parent_wheel, joint_total, parent_total, parent_couple,
 ):  # fmt: skip
-    """The core chain of one substep (module docstring), in the element loop's order."""
+    """The core chain of one substep (module docstring), in the element loop's order; the
+    torques asked of the power system go to the buffer ``wanted`` (6,), N m at the wheels."""
     if close:
         close_step(ledger, loads, joints, wheels, chassis, dt)
     tire_kernel(wheels, ground, t_params, soil, tread, t_out, t_scratch, t_force, t_point,
@@ -178,9 +190,9 @@ def core_kernel(
         _speed_pi(left, right, side, spin_rate, integral, kp, ki, limit, dt, torque_request)
     n = torque.shape[0]
     if has_power:
-        wanted = torque_request.copy()
-        if braking:  # a braking torque against each wheel's rotation
-            for i in range(n):
+        for i in range(n):
+            wanted[i] = torque_request[i]
+            if braking:  # a braking torque against each wheel's rotation
                 wanted[i] = torque_request[i] - _sign(spin_rate[i]) * brake[i]
         power_step(wanted, spin_rate, ws, power_out, dt, alpha, decay)
         for i in range(n):

@@ -14,6 +14,7 @@ no load itself. Effects of the request stage (a torque lag) act on what it publi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,6 +58,7 @@ class WheelDrive:
         self.max_torque = cfg.max_wheel_torque
         self.kp, self.ki = cfg.speed_controller.kp, cfg.speed_controller.ki
         self.integral = np.zeros(n)
+        self._uniform = (math.nan, np.zeros(n))  # the last uniform capacity (N m), its array
 
     def reset(self) -> None:
         self.integral[:] = 0.0
@@ -65,7 +67,8 @@ class WheelDrive:
         """Wheel torques (6,) N m for ``command`` given wheel speeds (6,) rad/s."""
         if command.wheel_torque is not None:
             torque = np.asarray(command.wheel_torque, dtype=float)
-            return np.clip(torque, -self.max_torque, self.max_torque)
+            # np.clip's values for a fraction of its call (its Python dispatch)
+            return np.minimum(np.maximum(torque, -self.max_torque), self.max_torque)
         if command.side_speed is None:
             return np.zeros_like(wheel_speed)
         left, right = command.side_speed
@@ -78,10 +81,24 @@ class WheelDrive:
 
     def brakes(self, command: DriveCommand) -> np.ndarray:
         """Friction-brake torque capacity (6,) N m, limited by the brake's rating."""
+        if type(command.brake_torque) is float:  # one capacity for every wheel: no broadcast
+            return self._uniform_brakes(command.brake_torque)
         brake = np.broadcast_to(np.asarray(command.brake_torque, dtype=float), (WHEELS.count,))
         if np.any(brake < 0):
             raise ValueError("brake_torque must be >= 0")
         return np.minimum(brake, self.cfg.max_brake_torque)
+
+    def _uniform_brakes(self, brake: float) -> np.ndarray:
+        """:meth:`brakes` of one capacity ``brake`` (N m) on every wheel: the same array while
+        the capacity repeats (a command is made every control step; readers never write it,
+        and a read-only flag would make the core kernel compile for another type)."""
+        if brake < 0:
+            raise ValueError("brake_torque must be >= 0")
+        last = self._uniform[0]
+        if brake != last or math.copysign(1.0, brake) != math.copysign(1.0, last):
+            capacity = np.full(WHEELS.count, min(brake, self.cfg.max_brake_torque), dtype=float)
+            self._uniform = (brake, capacity)
+        return self._uniform[1]
 
 
 class DriveRequest(ForceElement):
@@ -105,8 +122,9 @@ class DriveRequest(ForceElement):
         return its fixed wheel torques (None: speed targets, tracked every substep)."""
         cmd = self.sim.command
         self._last = cmd
-        st.brake_request = self.drive.brakes(cmd)
-        st.braking = bool(st.brake_request.any())
+        brakes = self.drive.brakes(cmd)
+        if brakes is not st.brake_request:  # (a repeated capacity comes as the same array)
+            st.brake_request, st.braking = brakes, bool(brakes.any())
         fixed = cmd.wheel_torque is not None or cmd.side_speed is None
         self._fixed = self.drive.torques(cmd, st.spin_rate, st.dt) if fixed else None
         return self._fixed
