@@ -46,20 +46,10 @@ def _row(name: str, unit: str, measured, model, ours, role: str) -> dict[str, An
     }
 
 
-def skid_turn_validation(
-    vehicle: str | os.PathLike | VehicleConfig = "prototype", spread: bool = False
-) -> dict[str, Any]:
-    """Run the skid turn on ``vehicle`` and compare with the paper. Returns a JSON-able dict:
-    ``yaw_total_deg``, ``max_roll_deg``, ``drift_m``, ``drifted``, ``torque_mae_predicted_nm``
-    (per-motor torque error against the measurement; not fitted), ``paper_model_torque_mae_nm``,
-    ``motors`` (rows per motor: measured, paper model and ours, torque and speed, role
-    "prediction"), ``table`` (every row, with role "calibration target" or "prediction"),
-    ``checks`` ([{name, paper, ours, passed}]) and the scenario ``summary``; ``spread`` adds
-    the spread under small perturbations (six more runs)."""
-    paper = paper_skid_turn()
-    s = skid_turn(ScenarioOptions(vehicle=vehicle, params={"spread": spread})).summary
-    motors, table = [], []
-    errors = []
+def _motor_rows(paper: dict[str, Any], s: dict[str, Any]):
+    """Per motor: the rows of ``motors`` and of the table (predictions), and the torque errors
+    against the measurement (N m)."""
+    motors, table, errors = [], [], []
     for w in WHEELS.names:
         m = paper["motors"][w]
         ours = s["motors"][w]
@@ -82,6 +72,12 @@ def skid_turn_validation(
                 ours["mean_torque_nm"], "prediction",
             )
         )  # fmt: skip
+    return motors, table, errors
+
+
+def _target_rows(paper: dict[str, Any], s: dict[str, Any]) -> list[dict[str, Any]]:
+    """The table's calibration targets: side means, total yaw, max roll."""
+    table: list[dict[str, Any]] = []
     for side in ("left", "right"):
         m, ours = paper["sides"][side], s["sides"][side]
         table.append(
@@ -104,9 +100,12 @@ def skid_turn_validation(
         _row("max roll", "deg", paper["roll_deg"]["measured"], paper["roll_deg"]["model"],
              s["max_roll_deg"], "calibration target")
     )  # fmt: skip
-    mae = float(sum(errors) / len(errors))
-    paper_mae = float(paper["model_torque_mae_nm"])
-    checks = [
+    return table
+
+
+def _checks(paper: dict[str, Any], s: dict[str, Any], mae: float, paper_mae: float) -> list:
+    """The skid turn's pass/fail checks against the paper."""
+    return [
         {
             "name": "skid turn: per-motor torque error (prediction) under the paper's model",
             "paper": paper_mae,
@@ -138,6 +137,25 @@ def skid_turn_validation(
             "passed": not s["wheels_lifted"],
         },
     ]
+
+
+def skid_turn_validation(
+    vehicle: str | os.PathLike | VehicleConfig = "prototype", spread: bool = False
+) -> dict[str, Any]:
+    """Run the skid turn on ``vehicle`` and compare with the paper. Returns a JSON-able dict:
+    ``yaw_total_deg``, ``max_roll_deg``, ``drift_m``, ``drifted``, ``torque_mae_predicted_nm``
+    (per-motor torque error against the measurement; not fitted), ``paper_model_torque_mae_nm``,
+    ``motors`` (rows per motor: measured, paper model and ours, torque and speed, role
+    "prediction"), ``table`` (every row, with role "calibration target" or "prediction"),
+    ``checks`` ([{name, paper, ours, passed}]) and the scenario ``summary``; ``spread`` adds
+    the spread under small perturbations (six more runs)."""
+    paper = paper_skid_turn()
+    s = skid_turn(ScenarioOptions(vehicle=vehicle, params={"spread": spread})).summary
+    motors, table, errors = _motor_rows(paper, s)
+    table += _target_rows(paper, s)
+    mae = float(sum(errors) / len(errors))
+    paper_mae = float(paper["model_torque_mae_nm"])
+    checks = _checks(paper, s, mae, paper_mae)
     fitted = _fit_record(vehicle)
     if fitted is not None and mae >= paper_mae:
         lo, hi = (fitted["spread"]["torque_mae_nm"][k] for k in ("min", "max"))

@@ -166,6 +166,73 @@ def _chassis_parts(cfg: VehicleConfig, split: ChassisSplit | None) -> list[_Part
     return parts
 
 
+@dataclass
+class _LinkLists:
+    """The links of ``createMultiBody``, one entry each: six roadarms, six wheels (and the
+    chassis front part of a split chassis)."""
+
+    masses: list[float]
+    collisions: list[int]
+    visuals: list[int]
+    positions: list[list[float]]
+    inertial: list[list[float]]
+    parents: list[int]
+    axes: list[list[float]]
+
+
+def _arm_and_wheel_links(
+    cfg: VehicleConfig, visuals: list[int], pivots: np.ndarray, dirs: np.ndarray,
+    lengths: np.ndarray,
+) -> _LinkLists:  # fmt: skip
+    """Roadarms on the chassis at their pivots, wheels at the arms' ends (no collision shapes:
+    the wheel contact is the tire model's)."""
+    positions = [p.tolist() for p in pivots] + [
+        (d * ln).tolist() for d, ln in zip(dirs, lengths, strict=True)
+    ]
+    inertial = [(d * ln / 2).tolist() for d, ln in zip(dirs, lengths, strict=True)] + [
+        [0.0, 0.0, 0.0]
+    ] * 6
+    return _LinkLists(
+        masses=[cfg.roadarm.mass] * 6 + [cfg.wheel.mass] * 6,
+        collisions=[-1] * 12,
+        visuals=visuals,
+        positions=positions,
+        inertial=inertial,
+        parents=[0] * 6 + list(range(1, 7)),
+        axes=[[0.0, 1.0, 0.0]] * 12,
+    )
+
+
+def _front_part(
+    links: _LinkLists, split: ChassisSplit, front: _Part, shapes: ShapeCache, pivots: np.ndarray,
+    rgba: list[float],
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Add the chassis front part as link 13 (index 12), on a roll joint about the split axis,
+    and hang the arms ahead of the split from it; return the axis point and which arms moved."""
+    axis = np.array([split.x, 0.0, split.axis_z])
+    on_front = pivots[:, 0] > split.x
+    if on_front.all() or not on_front.any():
+        raise ValueError(f"chassis split at x = {split.x} m leaves one part without wheels")
+    for i in np.flatnonzero(on_front):
+        links.parents[i] = 13
+        links.positions[i] = (pivots[i] - axis).tolist()
+    front_col = shapes.collision(
+        shapeType=pb.GEOM_BOX,
+        halfExtents=front.box_half,
+        collisionFramePosition=(front.box_centre - axis).tolist(),
+    )
+    links.masses.append(front.mass)
+    links.collisions.append(front_col)
+    links.visuals.append(
+        _box_visual(shapes, front.box_half, (front.box_centre - axis).tolist(), rgba)
+    )
+    links.positions.append(axis.tolist())
+    links.inertial.append((front.cg - axis).tolist())
+    links.parents.append(0)
+    links.axes.append([1.0, 0.0, 0.0])
+    return axis, on_front
+
+
 def build_vehicle(
     client: int,
     cfg: VehicleConfig,
@@ -193,40 +260,11 @@ def build_vehicle(
     dirs = np.array([_arm_direction(cfg, n) for n in WHEELS.names])
     pivots = np.array([cfg.roadarms[n].pivot for n in WHEELS.names])
     lengths = np.array([cfg.roadarms[n].length for n in WHEELS.names])
-    masses = [cfg.roadarm.mass] * 6 + [cfg.wheel.mass] * 6
-    collisions = [-1] * 12
-    positions = [p.tolist() for p in pivots] + [
-        (d * ln).tolist() for d, ln in zip(dirs, lengths, strict=True)
-    ]
-    inertial = [(d * ln / 2).tolist() for d, ln in zip(dirs, lengths, strict=True)] + [
-        [0.0, 0.0, 0.0]
-    ] * 6
-    parents = [0] * 6 + list(range(1, 7))
-    axes = [[0.0, 1.0, 0.0]] * 12
+    links = _arm_and_wheel_links(cfg, link_vis, pivots, dirs, lengths)
     on_front = axis = None
-    if split is not None:  # the front part is link 13 (index 12); its arms hang from it
-        front = parts[1]
-        axis = np.array([split.x, 0.0, split.axis_z])
-        on_front = pivots[:, 0] > split.x
-        if on_front.all() or not on_front.any():
-            raise ValueError(f"chassis split at x = {split.x} m leaves one part without wheels")
-        for i in np.flatnonzero(on_front):
-            parents[i] = 13
-            positions[i] = (pivots[i] - axis).tolist()
-        front_col = shapes.collision(
-            shapeType=pb.GEOM_BOX,
-            halfExtents=front.box_half,
-            collisionFramePosition=(front.box_centre - axis).tolist(),
-        )
-        masses.append(front.mass)
-        collisions.append(front_col)
-        link_vis.append(
-            _box_visual(shapes, front.box_half, (front.box_centre - axis).tolist(), rgba)
-        )
-        positions.append(axis.tolist())
-        inertial.append((front.cg - axis).tolist())
-        parents.append(0)
-        axes.append([1.0, 0.0, 0.0])
+    if split is not None:
+        axis, on_front = _front_part(links, split, parts[1], shapes, pivots, rgba)
+    masses, positions = links.masses, links.positions
     n_links = len(masses)
     body = pb.createMultiBody(
         baseMass=base.mass,
@@ -237,23 +275,23 @@ def build_vehicle(
         baseInertialFramePosition=base.cg.tolist(),
         baseInertialFrameOrientation=[0.0, 0.0, 0.0, 1.0],
         linkMasses=masses,
-        linkCollisionShapeIndices=collisions,
-        linkVisualShapeIndices=link_vis,
+        linkCollisionShapeIndices=links.collisions,
+        linkVisualShapeIndices=links.visuals,
         linkPositions=positions,
         linkOrientations=[[0.0, 0.0, 0.0, 1.0]] * n_links,
-        linkInertialFramePositions=inertial,
+        linkInertialFramePositions=links.inertial,
         linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]] * n_links,
-        linkParentIndices=parents,
+        linkParentIndices=links.parents,
         linkJointTypes=[pb.JOINT_REVOLUTE] * n_links,
-        linkJointAxis=axes,
+        linkJointAxis=links.axes,
         useMaximalCoordinates=False,
         physicsClientId=client,
     )
-    links = _link_map(client, body, pivots, split is not None)
-    arm_joints, wheel_joints = links.arms, links.wheels
-    _set_dynamics(client, body, cfg, links, extra_spin_inertia, parts)
+    joints = _link_map(client, body, pivots, split is not None)
+    arm_joints, wheel_joints = joints.arms, joints.wheels
+    _set_dynamics(client, body, cfg, joints, extra_spin_inertia, parts)
     centres = np.array([wheel_centre_design(cfg.roadarms[n]) for n in WHEELS.names])
-    twist = () if links.twist is None else (links.twist,)
+    twist = () if joints.twist is None else (joints.twist,)
     return VehicleBody(
         client=client,
         body=body,
@@ -264,7 +302,7 @@ def build_vehicle(
         pivots=pivots,
         arm_dirs=dirs,
         wheel_centres=centres,
-        twist_joint=links.twist,
+        twist_joint=joints.twist,
         on_front=on_front,
         axis_point=axis,
     )
