@@ -1,8 +1,10 @@
 """Discover on field tests made outside the project (:mod:`fieldlab`): a set of trials, each a
 hidden effect (or none) with training and holdout maneuvers; one JSON line per trial.
 
-Run from the worktree: ``PYTHONPATH=$PWD:tests python tests/fieldlab_trials.py OUT [JOBS]``.
-Not a test (it takes tens of minutes); its figures go in the report.
+Run from the worktree: ``PYTHONPATH=$PWD:tests python tests/fieldlab_trials.py OUT [JOBS]
+[LABELS]`` (LABELS: a comma-separated subset of the trials' labels); the field tests are kept
+in OUT and made again only when their arguments change. Not a test (it takes tens of minutes);
+its figures go in the report.
 """
 
 from __future__ import annotations
@@ -50,17 +52,26 @@ def shrink(gap: dict | None, floor: float | None) -> float | None:
     return 1.0 - math.sqrt(after / before)
 
 
+def field_test(folder: Path, maneuver: str, hidden: dict, seed: int, terrain: str):
+    """The field test of ``maneuver``, made once: a folder that holds one made with the same
+    arguments (its ``made.json``) is read again (a field test is deterministic in its seed)."""
+    made = {"maneuver": maneuver, "hidden": hidden, "seed": seed, "terrain": terrain}
+    stamp = folder / "made.json"
+    if not (stamp.exists() and json.loads(stamp.read_text()) == made):
+        make_field_test(folder, maneuver, hidden, seed, terrain=terrain)
+        stamp.write_text(json.dumps(made))
+    return load_test(folder)
+
+
 def run(out: Path, jobs: int, only: set[str] | None = None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     for k, (label, hidden, train_m, hold_m, terrain) in enumerate(TRIALS):
         if only and label not in only:
             continue
         seed = 100 + 10 * k
-        train = [load_test(make_field_test(out / f"{k}-train-{m}", m, hidden, seed + i,
-                                           terrain=terrain))
+        train = [field_test(out / f"{k}-train-{m}", m, hidden, seed + i, terrain)
                  for i, m in enumerate(train_m)]  # fmt: skip
-        hold = [load_test(make_field_test(out / f"{k}-hold-{m}", m, hidden, seed + 5 + i,
-                                          terrain=terrain))
+        hold = [field_test(out / f"{k}-hold-{m}", m, hidden, seed + 5 + i, terrain)
                 for i, m in enumerate(hold_m)]  # fmt: skip
         started = time.perf_counter()
         found = discover(train, hold, jobs=jobs)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from skidsteer_env.measured.calibrate import Parameter
-from skidsteer_env.measured.discover import Candidate, _search, alike
+from skidsteer_env.measured.discover import Candidate, _search, alike, at_bound
 from skidsteer_env.measured.noise import effective_samples
 from skidsteer_env.measured.separate import advice
 
@@ -26,8 +26,8 @@ class LinearModel:
     """A ResidualModel stand-in: residual = sum of each candidate's signal x its size - data."""
 
     def __init__(self, signals: dict[str, np.ndarray], data: np.ndarray,
-                 channels: int = 1) -> None:  # fmt: skip
-        self.signals, self.data, self.channels = signals, data, channels
+                 channels: int = 1, pose: tuple[int, ...] = ()) -> None:  # fmt: skip
+        self.signals, self.data, self.channels, self.pose = signals, data, channels, pose
         self.noise_factors = np.ones(len(data))
         self.evaluations = 0
         self.baseline = [SimpleNamespace(gap=10.0, noise_floor=1.0)]
@@ -49,6 +49,10 @@ class LinearModel:
         """Its channels: equal parts of the vector."""
         edges = np.linspace(0, len(self.data), self.channels + 1).astype(int)
         return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+    def pose_segments(self) -> list[bool]:
+        """Which channels are pose channels (their start offset profiled out)."""
+        return [k in self.pose for k in range(self.channels)]
 
     def effective_samples(self, res: np.ndarray) -> float:
         return sum(effective_samples(res[s]) for s in self.segments())
@@ -169,3 +173,38 @@ def test_a_name_whose_holdout_gap_grows_is_withdrawn_saying_so():
     assert found.verdict == "none" and found.parameters == {} and found.vehicle is None
     assert "0.37 -> 0.516" in found.rejected["drive_efficiency"]
     assert any("rejected drive_efficiency" in line for line in found.summary())
+
+
+def test_a_start_pose_offset_is_no_effect_a_candidate_that_drifts_towards_it_is_not_named():
+    """A clean twin 2.5 sigma off in a pose channel for the whole run (its start pose): with the
+    offset profiled out there is nothing to explain; counted as misfit, a candidate that drifts
+    the channel towards it would be named."""
+    zeros = np.zeros_like(T)
+    data = _data(np.concatenate([zeros, zeros, 2.5 + zeros]), 12)
+    drift = {"creep": np.concatenate([np.cos(3.0 * T), zeros, 0.5 * T])}
+    for pose, named in (((2,), []), ((), ["creep"])):
+        model = LinearModel(drift, data, channels=3, pose=pose)
+        judgement, *_ = _search(model, None, _candidates(["creep"]), 12, None)
+        assert [c.effect for c in judgement.confusion_set] == named
+
+
+def test_one_channel_beyond_its_noise_is_searched_though_the_others_hide_it():
+    """Nineteen channels at their noise and one 2 sigma off over its second half (a drag in
+    the speed of a coast): the pooled gap hardly moves, the channel's lack of fit is far beyond
+    chance, and the effect is named."""
+    zeros = np.zeros_like(T)
+    step = np.where(T > 5.0, 2.0, 0.0)
+    data = _data(np.concatenate([zeros] * 19 + [step]), 13)
+    model = LinearModel({"drag": np.concatenate([zeros] * 19 + [step])}, data, channels=20)
+    judgement, *_ = _search(model, None, _candidates(["drag"]), 12, None)
+    assert [c.effect for c in judgement.confusion_set] == ["drag"]
+
+
+def test_a_size_at_the_end_of_its_range_is_not_named():
+    """The data ask for twice the largest size the effect allows: the fit sits at the bound."""
+    wave = np.cos(3.0 * T)
+    model = LinearModel({"capped": wave}, _data(4.0 * wave, 14))
+    cands = _candidates(["capped"])
+    judgement, *_ = _search(model, None, cands, 12, None)
+    assert at_bound(cands[0]) == ["size"]
+    assert judgement.confusion_set == [] and "end of its range" in cands[0].reason

@@ -3,7 +3,11 @@
 Given measured tests (training, and optionally holdout) and a library of candidate effects
 (:mod:`skidsteer_env.effects`, each with the parameters that size it, :class:`~.effects.Size`):
 
-1. **Compare** every test with the model as it is (:mod:`.compare`).
+1. **Compare** every test with the model as it is (:mod:`.compare`). Where no channel of any
+   test misses by more than its noise beyond chance (a chi-square lack-of-fit test per
+   channel, :meth:`Evidence.lack_of_fit`) there is nothing to explain: ``none``. Not the
+   pooled gap: it averages every channel with equal weight, and a drag that shows in the speed
+   channels of a coast only stays within a tenth of its floor.
 2. **Screen** every candidate cheaply: each size parameter a step of 1/8 and of 1/2 of its
    range from the effect's null value towards its bounds (both ways for a two-sided
    parameter). The 1/8 steps are the secants of the residual vector's sensitivities, from which
@@ -13,7 +17,8 @@ Given measured tests (training, and optionally holdout) and a library of candida
    wheel that starts to slide, or a spin that falls into an orbit, turns a linear effect into a
    jump, and a secant alone then misjudges it.
 3. **Refine** the most promising candidates (the best three by the lower of grid and
-   linearised deviance, step 4, and any within 6 of the best: it could join a confusion set)
+   linearised deviance, step 4, and any within 6 or a factor 2 of the best: it could join a
+   confusion set)
    with the full model: bounded nonlinear least squares (:func:`.calibrate.fit`) from the
    better of the two starts, keeping the grid point should the fit end worse than it.
 4. **Score** the refined fits by the Bayesian information criterion, each channel of each
@@ -37,6 +42,8 @@ Given measured tests (training, and optionally holdout) and a library of candida
    2002, ch. 6; Mangan et al., Proc. R. Soc. A 473 (2017) 20170009). The screening's
    linearised sizes and the refinement's least squares are weighted as this deviance counts
    each entry near their start (a step of iteratively reweighted least squares).
+   The pose channels' constant offsets (a start pose error) are profiled out of every fit
+   alike (:class:`Evidence`).
 5. **Judge** each candidate (:func:`judge`). It is *eligible* when (a) its BIC is below that of
    ``none`` by more than :data:`NAME_EVIDENCE` = 10 ("very strong", Kass and Raftery, JASA 90
    (1995) 773); (b) it changes some channel of the training tests by at least its noise (RMS over
@@ -53,14 +60,18 @@ Given measured tests (training, and optionally holdout) and a library of candida
    :data:`HOLDOUT_EVIDENCE` = 6 ("strong"). A candidate that makes the holdout worse, or
    changes it visibly (its predicted change worth 6 in the deviance) without that gain, is
    *rejected*, and the report says so; a holdout its prediction does not change (a chassis
-   torsion in straight braking) neither confirms nor vetoes it: its name is *untested*. The
+   torsion in straight braking) neither confirms nor vetoes it: its name is *untested*. (e)
+   its size is inside its range: a fit at the end of it away from the null
+   (:func:`at_bound`) is the data asking for more than the effect can be. The
    candidates are ranked by BIC minus holdout gain
    (the holdout as more data, no parameter fitted to it).
 6. **Confusion set**: the eligible candidates whose score is within :data:`CONFUSION_MARGIN` =
-   6 of the best's (strong evidence not reached), and those whose signatures are nearly
-   collinear with the best's on the training tests (the part of a candidate's linearised change
-   that the best's cannot reproduce at any size is worth less than 6 in the deviance)
-   unless the holdout gain tells them apart by 6. One member is
+   6 of the best's (strong evidence not reached) or whose difference from the best's is not
+   significant by Vuong's test for fits that both miss the data (:func:`vuong_z` below
+   :data:`VUONG_Z`: a difference resting on a slow stretch of one channel), and those
+   whose signatures are nearly collinear with the best's on the training tests (the part of a
+   candidate's linearised change that the best's cannot reproduce at any size is worth less
+   than 6 in the deviance) unless the holdout gain tells them apart by 6. One member is
    named; more are reported together, best first, with the **separating maneuver**: the one of
    the scenario library (:data:`MANEUVERS`) where their predictions, each at its fitted size,
    differ most (:mod:`.separate`), its predicted difference per channel, and the maneuvers that
@@ -111,7 +122,15 @@ NAME_EVIDENCE = 10.0  # BIC below "none" by more than this ("very strong", Kass-
 CONFUSION_MARGIN = 6.0  # scores within this of the best: "strong" evidence not reached
 HOLDOUT_EVIDENCE = 6.0  # holdout gain (2 ln of the likelihood ratio) to confirm a name
 SIZE_CONFIDENCE = 0.9973  # Wald test of the size against the null: three sigma
-NOISE_MARGIN = 1.1  # a gap at most this times the noise floor has nothing left to explain
+# Vuong's test of two fits against each other over the segments: the better one stands apart
+# only beyond this normal quantile (two-sided 5%, Vuong, Econometrica 57 (1989) 307)
+VUONG_Z = 1.96
+AT_BOUND = 1e-3  # a size within this of the end of its range (in units of it) is at its bound
+# a residual within this many standard errors of its noise in every channel has nothing left to
+# explain (:meth:`Evidence.lack_of_fit`; three sigma, as :mod:`.compare` flags a channel)
+LACK_OF_FIT_SE = 3.0
+# channels whose constant offset is the start pose's, profiled out (:class:`Evidence`)
+POSE_CHANNELS = frozenset({"x_m", "y_m", "yaw_deg"})
 VISIBLE_SIGMA = 1.0  # a named effect changes some channel by at least its noise (RMS)
 MANEUVERS: tuple[tuple[str, str | None, dict[str, Any]], ...] = (
     ("accel", None, {"speed": 12.0, "duration": 20.0}),
@@ -150,6 +169,8 @@ class Candidate:
     holdout_gain: float | None = None
     holdout_sees: bool = True  # whether its predicted change on the holdout is visible at all
     visible: float = math.inf  # its largest change on a training channel, RMS in noise sigmas
+    # its deviance per residual entry, training then holdout (profiled scales): Vuong's terms
+    terms: np.ndarray | None = None
     status: str = "not refined"  # named, confused, rejected, weak, not refined
     reason: str = ""
 
@@ -325,7 +346,7 @@ def _screen(model: ResidualModel, cands: list[Candidate], r0: np.ndarray, ev: Ev
                 cols.append((r1 - r0) / d1)
         c.signature = np.column_stack(cols)
         lower, upper = -c.u_null, 1.0 - c.u_null
-        lin = lsq_linear(c.signature * w0[:, None], -r0 * w0,
+        lin = lsq_linear(ev.centre(c.signature) * w0[:, None], -ev.centre(r0) * w0,
                          bounds=(lower - 1e-12, upper + 1e-12))  # fmt: skip
         c.u_linear = np.clip(c.u_null + lin.x, 0.0, 1.0)
         c.r_linear = r0 + c.signature @ lin.x
@@ -340,42 +361,85 @@ class Evidence:
     noise and n_eff (1 + ln(chi2 / n)) above it. A segment whose scale cannot be estimated (a
     single target: one number says nothing of its own spread) keeps phi = 1, its stated sigma.
     Each segment's effective samples are those of the model's residual as it is (``r0``): an
-    effect must explain its structure; targets count one each."""
+    effect must explain its structure; targets count one each.
 
-    def __init__(self, segments: list[tuple[slice, bool]], r0: np.ndarray) -> None:
+    A pose channel (:data:`POSE_CHANNELS`) has its constant offset profiled out (``offsets``):
+    on level ground the dynamics do not depend on where the vehicle starts or which way it
+    points, so an error of the start pose (estimated from the first samples, or a settle that
+    crept) shifts that channel by a constant the whole run; the start pose is a nuisance
+    parameter of every candidate alike, estimated with it (the initial state of a
+    prediction-error fit, Ljung, System Identification, 2nd ed. 1999, sec. 7.5), one degree
+    of freedom of the segment's. No effect can produce such an offset from the first sample
+    on; without profiling it, a clean twin 2.4 noise sigmas off in x for the whole run holds a
+    chi2 of 7 per sample that a candidate 'explains' by moving x later in the run."""
+
+    def __init__(self, segments: list[tuple[slice, bool]], r0: np.ndarray,
+                 offsets: Sequence[bool] | None = None) -> None:  # fmt: skip
         self.segments = [s for s, _ in segments]
         self.n = np.array([max(s.stop - s.start, 1) for s in self.segments], dtype=float)
         self.series = np.array([series for _, series in segments], dtype=bool)
+        given = np.zeros(len(self.segments), dtype=bool) if offsets is None else offsets
+        self.offsets = np.asarray(given, dtype=bool) & self.series & (self.n >= 3)
+        self.dof = self.n - self.offsets
         self.n_eff = np.array([effective_samples(r0[s]) if series else float(s.stop - s.start)
                                for s, series in segments])  # fmt: skip
         self.scaled = self.series | (self.n >= 2)
         self.total = max(float(self.n_eff.sum()), 1.0)
 
+    def centre(self, res: np.ndarray) -> np.ndarray:
+        """``res`` (a vector, or the columns of a matrix) less each pose segment's mean."""
+        if not self.offsets.any():
+            return res
+        out = np.array(res, dtype=float, copy=True)
+        for s in (s for s, off in zip(self.segments, self.offsets, strict=True) if off):
+            out[s] -= out[s].mean(axis=0)
+        return out
+
     def _chi2(self, res: np.ndarray) -> np.ndarray:
+        res = self.centre(res)
         return np.array([float(res[s] @ res[s]) for s in self.segments])
 
     def scales(self, res: np.ndarray) -> np.ndarray:
         """Each segment's variance scale phi (module docstring, step 4)."""
-        return np.where(self.scaled, np.maximum(self._chi2(res) / self.n, 1.0), 1.0)
+        return np.where(self.scaled, np.maximum(self._chi2(res) / self.dof, 1.0), 1.0)
 
     def deviance(self, res: np.ndarray) -> float:
         """-2 ln L over the segments, the scales profiled out (up to a constant)."""
         phi = self.scales(res)
-        return float(self.n_eff @ (self._chi2(res) / (self.n * phi) + np.log(phi)))
+        return float(self.n_eff @ (self._chi2(res) / (self.dof * phi) + np.log(phi)))
+
+    def terms(self, res: np.ndarray) -> np.ndarray:
+        """The deviance entry by entry (each segment's ln phi spread over its entries): they
+        sum to :meth:`deviance`."""
+        out = self.weights(res) * self.centre(res) ** 2
+        for s, v, ne in zip(self.segments, self.scales(res), self.n_eff, strict=True):
+            if s.stop > s.start:
+                out[s] += ne * math.log(v) / (s.stop - s.start)
+        return out
 
     def bic(self, res: np.ndarray, k: int) -> float:
         return self.deviance(res) + k * math.log(self.total)
 
+    def lack_of_fit(self, res: np.ndarray) -> bool:
+        """Whether some time series segment misses by more than its noise beyond chance: its
+        chi2 per degree of freedom above 1 by more than :data:`LACK_OF_FIT_SE` standard errors
+        of a chi-square of its effective samples, sqrt(2 / n_eff) (the lack-of-fit test of a
+        residual against a known variance; the rule of :mod:`.compare`'s ``significant``)."""
+        excess = self._chi2(res) / self.dof - 1.0
+        bound = LACK_OF_FIT_SE * np.sqrt(2.0 / self.n_eff)
+        return bool(np.any(self.series & (excess > bound)))
+
     def largest_rms(self, change: np.ndarray) -> float:
-        """The largest RMS of a change (noise units) over the segments."""
+        """The largest RMS of a change (noise units) over the segments, pose offsets left out."""
+        change = self.centre(change)
         return max((float(np.sqrt(np.mean(change[s] ** 2))) for s in self.segments
                     if s.stop > s.start), default=0.0)  # fmt: skip
 
     def weights(self, res: np.ndarray) -> np.ndarray:
         """Per residual entry, what a unit of chi2 there is worth in the deviance near ``res``
-        (n_eff / (n phi) of its segment)."""
+        (n_eff / (dof phi) of its segment)."""
         out = np.empty(len(res))
-        for s, v, n, ne in zip(self.segments, self.scales(res), self.n, self.n_eff,
+        for s, v, n, ne in zip(self.segments, self.scales(res), self.dof, self.n_eff,
                                strict=True):  # fmt: skip
             out[s] = ne / (n * v)
         return out
@@ -399,6 +463,21 @@ def segments_of(model: ResidualModel) -> list[tuple[slice, bool]]:
     return out
 
 
+def pose_segments(model: ResidualModel) -> list[bool]:
+    """Per segment of :func:`segments_of`, whether it is a pose channel whose offset
+    :class:`Evidence` profiles out (a stand-in model says so by ``pose_segments()``)."""
+    if hasattr(model, "pose_segments"):
+        return list(model.pose_segments())
+    if not hasattr(model, "layouts"):
+        return [False] * len(segments_of(model))
+    out = []
+    for test, layout in zip(model.tests, model.layouts, strict=True):
+        out += [name in POSE_CHANNELS for name in layout.channels]
+        if test.spec.targets:
+            out.append(False)
+    return out
+
+
 def _promise(c: Candidate) -> float:
     """A candidate's screening result: the lower of the deviance it met on the grid and the one
     its linearised size predicts (the model is not always smooth: a grid point can beat the
@@ -407,15 +486,16 @@ def _promise(c: Candidate) -> float:
 
 
 class _Reweighted:
-    """A residual model seen through fixed per-entry factors: its least squares, with factors
-    from :meth:`Evidence.weights` at the start, minimises the deviance to first order about the
+    """A residual model seen through fixed per-entry factors and with the pose offsets
+    profiled out (:meth:`Evidence.centre`): its least squares, with factors from
+    :meth:`Evidence.weights` at the start, minimises the deviance to first order about the
     start (a step of iteratively reweighted least squares)."""
 
-    def __init__(self, model: ResidualModel, factors: np.ndarray) -> None:
-        self.model, self.noise_factors = model, factors
+    def __init__(self, model: ResidualModel, factors: np.ndarray, ev: Evidence) -> None:
+        self.model, self.noise_factors, self.ev = model, factors, ev
 
     def residuals(self, changes: list[Mapping[str, Any]]) -> list[np.ndarray]:
-        return self.model.residuals(changes)
+        return [self.ev.centre(r) for r in self.model.residuals(changes)]
 
 
 def _refine(model: ResidualModel, ev: Evidence, cands: list[Candidate], max_evaluations: int,
@@ -444,7 +524,7 @@ def _refine(model: ResidualModel, ev: Evidence, cands: list[Candidate], max_eval
             # far from the solution turn down the very channels the effect moves, and the fit
             # stops short of it (a hidden wheel radius, a lateral scrub in the self-test)
             root = np.ones_like(w)
-            result = fit(_Reweighted(model, w * root), c.params, start, max_evaluations,
+            result = fit(_Reweighted(model, w * root, ev), c.params, start, max_evaluations,
                          xtol=REFINE_XTOL, in_noise_units=True)  # fmt: skip
             dev = ev.deviance(result.residual * w)
             if best_fit is None or dev < best_fit[0]:
@@ -457,24 +537,32 @@ def _refine(model: ResidualModel, ev: Evidence, cands: list[Candidate], max_eval
             c.u, c.residual, c.jac = c.u_grid, c.r_grid, c.signature * w[:, None]
 
 
-def _wald(c: Candidate, weights: np.ndarray | None) -> tuple[float, np.ndarray]:
+Centre = Callable[[np.ndarray], np.ndarray]  # the pose offsets' profiling (Evidence.centre)
+
+
+def _wald(c: Candidate, weights: np.ndarray | None,
+          centre: Centre = np.asarray) -> tuple[float, np.ndarray]:  # fmt: skip
     """Wald statistic of the candidate's change from its null and the standard errors of its
     units: information J^T diag(weights) J, the weights those of :meth:`Evidence.weights` at
-    the fit (each channel's residual variance and effective samples)."""
+    the fit (each channel's residual variance and effective samples), J with the pose offsets
+    profiled out (``centre``, :meth:`Evidence.centre`)."""
     k = len(c.params)
     if c.jac is None or c.u is None or weights is None:
         return 0.0, np.full(k, math.inf)
-    info = c.jac.T @ (c.jac * weights[:, None])
+    jac = centre(c.jac)
+    info = jac.T @ (jac * weights[:, None])
     d = c.u - c.u_null
     cov = np.linalg.pinv(info)
     return float(d @ info @ d), np.sqrt(np.maximum(np.diag(cov), 0.0))
 
 
-def _predicted_change(c: Candidate, w: np.ndarray) -> np.ndarray | None:
-    """The residual change the linearised candidate predicts at its fitted size, noise units."""
+def _predicted_change(c: Candidate, w: np.ndarray,
+                      centre: Centre = np.asarray) -> np.ndarray | None:  # fmt: skip
+    """The residual change the linearised candidate predicts at its fitted size, noise units,
+    pose offsets profiled out (``centre``)."""
     if c.signature is None or c.u is None:
         return None
-    change = (c.signature @ (c.u - c.u_null)) * w
+    change = centre((c.signature @ (c.u - c.u_null)) * w)
     return change if float(change @ change) > 0.0 else None
 
 
@@ -493,6 +581,45 @@ def alike(a: np.ndarray | None, b: np.ndarray | None, weights: np.ndarray | floa
     return float((rest * weights) @ rest) < CONFUSION_MARGIN
 
 
+def at_bound(c: Candidate) -> list[str]:
+    """The size parameters fitted to the end of their range away from the null: no interior
+    optimum, so neither the Wald nor the likelihood-ratio asymptotics hold there (Self and
+    Liang, JASA 82 (1987) 605), and the data ask for a size the effect's physical range does
+    not allow (a drag of 20 m^2 standing in for a resistance whose form the holdout refuted,
+    a wheel radius at -0.05 m)."""
+    if c.u is None:
+        return []
+    out = []
+    for p, u, u0 in zip(c.params, c.u, c.u_null, strict=True):
+        for end in (0.0, 1.0):
+            if abs(u - end) < AT_BOUND and abs(u0 - end) >= AT_BOUND:
+                out.append(p.key.split(".")[-1])
+    return out
+
+
+def vuong_z(a: Candidate, b: Candidate, units: Sequence[slice]) -> float:
+    """Vuong's statistic of ``a`` against ``b`` (positive: ``a`` fits better): their score
+    difference (deviance, the BIC's parameter charge, holdout gains) over the standard error of
+    the deviance difference (Vuong, Econometrica 57 (1989) 307, eq. 5.6). The entries of a
+    channel (a ``unit``) are autocorrelated: its variance is the long-run one, n^2 var(d) /
+    n_eff(d), n_eff from the lag-1 autocorrelation of the differences d
+    (:func:`.noise.effective_samples`); channels add as independent. Two fits that each miss
+    the data (any library effect does, for a field vehicle) can differ by hundreds in the
+    deviance through a slow stretch of one channel; the statistic says whether the
+    difference holds over the data or rests on a few independent pieces of it. inf without
+    the terms."""
+    if a.terms is None or b.terms is None or a.terms.shape != b.terms.shape:
+        return math.inf
+    d = b.terms - a.terms
+    var = 0.0
+    for s in units:
+        ds = d[s]
+        if len(ds) >= 2:
+            var += len(ds) ** 2 * float(np.var(ds)) / effective_samples(ds)
+    total = b.score - a.score
+    return total / math.sqrt(var) if var > 0.0 else math.copysign(math.inf, total)
+
+
 @dataclass
 class Judgement:
     """The outcome of :func:`judge`: the confusion set (best first; one member: named), the
@@ -503,10 +630,13 @@ class Judgement:
 
 
 def judge(cands: Sequence[Candidate], none_bic: float, w: np.ndarray,
-          weights: np.ndarray | float, has_holdout: bool) -> Judgement:  # fmt: skip
+          weights: np.ndarray | float, has_holdout: bool,
+          centre: Centre = np.asarray, units: Sequence[slice] = ()) -> Judgement:  # fmt: skip
     """Statuses of the refined candidates and the confusion set (module docstring, steps 5 and
     6); ``w`` the noise factors, ``weights`` the deviance's worth of a unit of chi2 per entry
-    (:meth:`Evidence.weights` of the model as it is)."""
+    (:meth:`Evidence.weights` of the model as it is), ``centre`` the pose offsets' profiling
+    (:meth:`Evidence.centre`), ``units`` the channels of the candidates' deviance ``terms``
+    (training, then holdout: :func:`vuong_z`)."""
     eligible, rejected = [], {}
     for c in (c for c in cands if c.refined):
         evidence = none_bic - c.bic
@@ -529,20 +659,24 @@ def judge(cands: Sequence[Candidate], none_bic: float, w: np.ndarray,
                 f"the holdout does not confirm it (gain {gain:.3g} <= {HOLDOUT_EVIDENCE:g})"
             )  # fmt: skip
             rejected[c.effect] = c.reason
+        elif at_bound(c):
+            c.status = "weak"
+            c.reason = (f"{', '.join(at_bound(c))} at the end of its range: the data ask for "
+                        "more of it than the effect can be, a misfit of another kind")  # fmt: skip
         else:
             eligible.append(c)
     eligible.sort(key=lambda c: c.score)
     if not eligible:
         return Judgement([], rejected)
     best = eligible[0]
-    a = _predicted_change(best, w)
+    a = _predicted_change(best, w, centre)
     group = [best]
     for c in eligible[1:]:
-        close = c.score - best.score < CONFUSION_MARGIN
+        close = c.score - best.score < CONFUSION_MARGIN or vuong_z(best, c, units) < VUONG_Z
         separated = has_holdout and (best.holdout_gain or 0.0) - (c.holdout_gain or 0.0) >= (
             CONFUSION_MARGIN
         )
-        if close or (alike(a, _predicted_change(c, w), weights) and not separated):
+        if close or (alike(a, _predicted_change(c, w, centre), weights) and not separated):
             group.append(c)
         else:
             c.status, c.reason = "weak", f"score {c.score - best.score:.3g} behind {best.effect}"
@@ -693,10 +827,9 @@ def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candid
     judgement and the model evaluations."""
     r0 = model.residuals([{}])[0]
     w = model.noise_factors
-    ev = Evidence(segments_of(model), r0 * w)
+    ev = Evidence(segments_of(model), r0 * w, pose_segments(model))
     none_bic = ev.bic(r0 * w, 0)
-    explained = all(c.gap <= NOISE_MARGIN * c.noise_floor for c in model.baseline)
-    if cands and not explained:
+    if cands and ev.lack_of_fit(r0 * w):
         _say(progress, f"screen {len(cands)} candidates")
         _screen(model, cands, r0, ev)
 
@@ -710,21 +843,29 @@ def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candid
         for c in (c for c in cands if c.refined):
             c.chi2 = model.chi_square(c.residual)
             c.bic = ev.bic(c.residual * w, len(c.params))
-            c.wald, c.se_u = _wald(c, ev.weights(c.residual * w))
+            c.wald, c.se_u = _wald(c, ev.weights(c.residual * w), ev.centre)
             c.visible = ev.largest_rms((c.residual - r0) * w)
+            c.terms = ev.terms(c.residual * w)
     evaluations = model.evaluations
     refined = [c for c in cands if c.refined]
     if hold is not None and refined:
         _say(progress, f"holdout of {len(refined)}")
         h0, wh = hold.residuals([{}])[0], hold.noise_factors
-        ev_h = Evidence(segments_of(hold), h0 * wh)
+        ev_h = Evidence(segments_of(hold), h0 * wh, pose_segments(hold))
         weights_h = ev_h.weights(h0 * wh)
         for c, r in zip(refined, hold.residuals([c.size for c in refined]), strict=True):
             c.holdout_gain = ev_h.deviance(h0 * wh) - ev_h.deviance(r * wh)
+            if c.terms is not None:
+                c.terms = np.concatenate([c.terms, ev_h.terms(r * wh)])
             change = (r - h0) * wh
             c.holdout_sees = float((change * weights_h) @ change) >= HOLDOUT_EVIDENCE
         evaluations += hold.evaluations
-    judgement = judge(refined, none_bic, w, ev.weights(r0 * w), hold is not None)
+    units = ev.segments
+    if hold is not None and refined:
+        shift = len(r0)
+        units = units + [slice(u.start + shift, u.stop + shift) for u in ev_h.segments]
+    judgement = judge(refined, none_bic, w, ev.weights(r0 * w), hold is not None, ev.centre,
+                      units)  # fmt: skip
     return judgement, evaluations
 
 
