@@ -1,5 +1,8 @@
 """Discover on field tests made outside the project (:mod:`fieldlab`): a set of trials, each a
-hidden effect (or none) with training and holdout maneuvers; one JSON line per trial.
+hidden effect (or none) with training and holdout maneuvers; one JSON line per trial. Where
+discover cannot tell candidates apart, the field run of its separating maneuver (where fieldlab
+has one: :data:`FIELD_OF`) is added to the training tests and discover runs again
+(``after_separating``): the separating maneuver is checked by running it.
 
 Run from the worktree: ``PYTHONPATH=$PWD:tests python tests/fieldlab_trials.py OUT [JOBS]
 [LABELS]`` (LABELS: a comma-separated subset of the trials' labels); the field tests are kept
@@ -15,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+import fieldlab
 from fieldlab import make_field_test
 
 from skidsteer_env.io import to_jsonable
@@ -41,6 +45,32 @@ TRIALS = (
     ("scrub 0.18", {"lateral_scrub": 0.18}, ("skid_turn", "steady_circle"), ("weave",),
      "asphalt"),
 )  # fmt: skip
+
+
+def _coast_down(t: float) -> tuple:
+    """Up to 24 rad/s (12 m/s) in 8 s, held to 10 s, then no torque: a coast-down."""
+    return ("coast",) if t >= 10.0 else ("side_speed", 24.0 * min(t / 8.0, 1.0),
+                                         24.0 * min(t / 8.0, 1.0))  # fmt: skip
+
+
+def _accel_12(t: float) -> tuple:
+    """Up to 24 rad/s (12 m/s) in 8 s, held: an acceleration to speed."""
+    w = 24.0 * min(t / 8.0, 1.0)
+    return ("side_speed", w, w)
+
+
+# the field runs of discover's separating maneuvers (scenario, brake level: field maneuver)
+fieldlab.MANEUVERS.setdefault("coast_down", (22.0, _coast_down))
+fieldlab.MANEUVERS.setdefault("accel_12", (16.0, _accel_12))
+FIELD_OF = {("brake", 0.001): "coast_down", ("accel", None): "accel_12",
+            ("skid-turn", None): "skid_turn"}  # fmt: skip
+
+
+def field_of(found) -> str | None:
+    """The field maneuver of discover's separating maneuver, or None (not one fieldlab runs)."""
+    if found.separating_maneuver is None or found.separating_terrain is not None:
+        return None
+    return FIELD_OF.get((found.separating_maneuver, found.separating_params.get("brake")))
 
 
 def shrink(gap: dict | None, floor: float | None) -> float | None:
@@ -91,10 +121,18 @@ def run(out: Path, jobs: int, only: set[str] | None = None) -> None:
                            for c in found.candidates if c["refined"]],
             "runtime_s": time.perf_counter() - started, "evaluations": found.evaluations,
         }  # fmt: skip
+        field = field_of(found) if found.verdict == "confused" else None
+        if field is not None:  # run the separating maneuver in the field, add it, discover again
+            extra = field_test(out / f"{k}-separate-{field}", field, hidden, seed + 9, terrain)
+            again = discover([*train, extra], hold, jobs=jobs, separate=False)
+            row["after_separating"] = {"maneuver": field, "verdict": again.verdict,
+                                       "named": again.named_effect,
+                                       "confusion_set": again.confusion_set,
+                                       "rejected": again.rejected}  # fmt: skip
         with (out / "trials.jsonl").open("a") as f:
             f.write(json.dumps(to_jsonable(row)) + "\n")
         print(label, found.summary(), row["holdout_shrink"], f"{row['runtime_s']:.0f} s",
-              flush=True)  # fmt: skip
+              row.get("after_separating"), flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":
