@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from skidsteer_env.measured.calibrate import Parameter
-from skidsteer_env.measured.discover import Candidate, _search, alike, at_bound
+from skidsteer_env.measured.discover import Candidate, _search, alike, at_bound, vuong_z
 from skidsteer_env.measured.noise import effective_samples
 from skidsteer_env.measured.separate import advice
 
@@ -208,3 +208,22 @@ def test_a_size_at_the_end_of_its_range_is_not_named():
     judgement, *_ = _search(model, None, cands, 12, None)
     assert at_bound(cands[0]) == ["size"]
     assert judgement.confusion_set == [] and "end of its range" in cands[0].reason
+
+
+def test_vuong_tells_a_fit_better_throughout_from_one_better_in_a_single_stretch():
+    """Two fits 100 apart in the deviance: spread over four channels as white differences the
+    better one stands apart (z about 3); gathered in one smooth stretch of one channel it does
+    not (z well below 1.96), though the old margin of 6 would have named it."""
+    units = [slice(k, k + 250) for k in range(0, 1000, 250)]
+    a, b = _candidates(["a", "b"])
+    a.bic, b.bic = 0.0, 100.0
+    a.terms = np.zeros(1000)
+    rng = np.random.default_rng(15)
+    spread = rng.normal(0.0, 1.0, 1000)
+    b.terms = spread - spread.mean() + 0.1
+    assert vuong_z(a, b, units) > 1.96
+    bump = np.exp(-0.5 * ((np.arange(1000) - 120.0) / 10.0) ** 2)
+    b.terms = 100.0 * bump / bump.sum()
+    assert 0.0 < vuong_z(a, b, units) < 1.0
+    b.terms = None
+    assert vuong_z(a, b, units) == float("inf")  # no terms: the margin alone decides
