@@ -243,8 +243,10 @@ class Discovery:
         "BIC with each channel's variance scale profiled (chi2 in noise units, effective "
         "samples); "
         f"named when {NAME_EVIDENCE:g} below none, its size nonzero at {SIZE_CONFIDENCE:.2%} "
-        f"(Wald) and, with a holdout, the holdout gain above {HOLDOUT_EVIDENCE:g}; a "
-        f"confusion set holds the candidates within {CONFUSION_MARGIN:g} of the best's score"
+        f"(Wald), inside its range and, with a holdout, the holdout gain above "
+        f"{HOLDOUT_EVIDENCE:g}; a confusion set holds the candidates within "
+        f"{CONFUSION_MARGIN:g} of the best's score or not apart from it by Vuong's test "
+        f"(z < {VUONG_Z:g}); start pose offsets profiled out"
     )
     verdict: str = "none"
     holdout: str = "untested"
