@@ -15,7 +15,14 @@ import numpy as np
 import pytest
 
 from skidsteer_env.measured.calibrate import Parameter
-from skidsteer_env.measured.discover import Candidate, _search, alike, at_bound, vuong_z
+from skidsteer_env.measured.discover import (
+    Candidate,
+    Evidence,
+    _search,
+    alike,
+    at_bound,
+    vuong_z,
+)
 from skidsteer_env.measured.noise import effective_samples
 from skidsteer_env.measured.separate import advice
 
@@ -227,3 +234,11 @@ def test_vuong_tells_a_fit_better_throughout_from_one_better_in_a_single_stretch
     assert 0.0 < vuong_z(a, b, units) < 1.0
     b.terms = None
     assert vuong_z(a, b, units) == float("inf")  # no terms: the margin alone decides
+
+
+def test_a_target_off_by_four_sigma_is_a_lack_of_fit_one_off_by_two_is_not():
+    """A test of targets only (a mean current over a cruise): their z-scores against the
+    chi-square quantile at three sigma, not the time series' rule (one number has no spread)."""
+    for z, misses in ((4.0, True), (2.0, False)):
+        ev = Evidence([(slice(0, 1), False)], np.array([z]))
+        assert ev.lack_of_fit(np.array([z])) is misses

@@ -423,13 +423,16 @@ class Evidence:
         return self.deviance(res) + k * math.log(self.total)
 
     def lack_of_fit(self, res: np.ndarray) -> bool:
-        """Whether some time series segment misses by more than its noise beyond chance: its
-        chi2 per degree of freedom above 1 by more than :data:`LACK_OF_FIT_SE` standard errors
-        of a chi-square of its effective samples, sqrt(2 / n_eff) (the lack-of-fit test of a
-        residual against a known variance; the rule of :mod:`.compare`'s ``significant``)."""
-        excess = self._chi2(res) / self.dof - 1.0
-        bound = LACK_OF_FIT_SE * np.sqrt(2.0 / self.n_eff)
-        return bool(np.any(self.series & (excess > bound)))
+        """Whether some segment misses by more than its noise beyond chance: a time series' chi2
+        per degree of freedom above 1 by more than :data:`LACK_OF_FIT_SE` standard errors of a
+        chi-square of its effective samples, sqrt(2 / n_eff) (the lack-of-fit test of a
+        residual against a known variance; the rule of :mod:`.compare`'s ``significant``); a
+        test's targets, their chi2 (z-scores squared) above the chi-square quantile of as many
+        degrees of freedom at the same three sigma (:data:`SIZE_CONFIDENCE`)."""
+        chi2 = self._chi2(res)
+        series = chi2 / self.dof - 1.0 > LACK_OF_FIT_SE * np.sqrt(2.0 / self.n_eff)
+        targets = chi2 > chi2_dist.ppf(SIZE_CONFIDENCE, self.n)
+        return bool(np.any(np.where(self.series, series, targets)))
 
     def largest_rms(self, change: np.ndarray) -> float:
         """The largest RMS of a change (noise units) over the segments, pose offsets left out."""
