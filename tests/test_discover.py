@@ -21,10 +21,9 @@ from skidsteer_env.measured.calibrate import ResidualModel, base_vehicle
 from skidsteer_env.measured.discover import (
     MANEUVERS,
     NAME_EVIDENCE,
-    Evidence,
     candidates_of,
     discover,
-    segments_of,
+    evidence_of,
 )
 from skidsteer_env.measured.discover import _promise as promise
 from skidsteer_env.measured.discover import _screen as screen
@@ -74,7 +73,7 @@ def test_each_effect_hidden_alone_at_mid_size_is_seen_by_its_screen(effect, tmp_
     model = ResidualModel(train, base_vehicle(train[0], None, None), None)
     r0 = model.residuals([{}])[0]
     w = model.noise_factors
-    ev = Evidence(segments_of(model), r0 * w)
+    ev = evidence_of(model, r0)
     screen(model, [cand], r0, ev)
     assert promise(cand) < ev.bic(r0 * w, 0) - NAME_EVIDENCE
     best = cand.u_linear if cand.predicted <= cand.screened else cand.u_grid

@@ -826,13 +826,19 @@ def _stderr(c: Candidate) -> list[float]:
     return [float(s * abs(p.slope(v))) for p, s, v in zip(c.params, se_u, u, strict=True)]
 
 
+def evidence_of(model: ResidualModel, r0: np.ndarray) -> Evidence:
+    """The deviance's counting for ``model``'s tests about its residual ``r0`` as it is (its
+    segments, their effective samples, the pose channels whose start offset is profiled out)."""
+    return Evidence(segments_of(model), r0 * model.noise_factors, pose_segments(model))
+
+
 def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candidate],
             max_evaluations: int, progress: Progress | None) -> tuple[Judgement, int]:  # fmt: skip
     """Screen, refine, score and judge the candidates (module docstring, steps 2 to 6): the
     judgement and the model evaluations."""
     r0 = model.residuals([{}])[0]
     w = model.noise_factors
-    ev = Evidence(segments_of(model), r0 * w, pose_segments(model))
+    ev = evidence_of(model, r0)
     none_bic = ev.bic(r0 * w, 0)
     if cands and ev.lack_of_fit(r0 * w):
         _say(progress, f"screen {len(cands)} candidates")
@@ -856,7 +862,7 @@ def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candid
     if hold is not None and refined:
         _say(progress, f"holdout of {len(refined)}")
         h0, wh = hold.residuals([{}])[0], hold.noise_factors
-        ev_h = Evidence(segments_of(hold), h0 * wh, pose_segments(hold))
+        ev_h = evidence_of(hold, h0)
         weights_h = ev_h.weights(h0 * wh)
         for c, r in zip(refined, hold.residuals([c.size for c in refined]), strict=True):
             c.holdout_gain = ev_h.deviance(h0 * wh) - ev_h.deviance(r * wh)
