@@ -114,3 +114,69 @@ def test_no_pybullet_banner_on_any_output():
     )
     assert done.returncode == 0 and "churchville-b" in done.stdout
     assert "pybullet build time" not in done.stdout + done.stderr
+
+
+def test_version_prints_the_package_version(capsys):
+    from skidsteer_env.version import __version__
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.split() == ["skidsteer", __version__]
+
+
+def _commands() -> dict:
+    import argparse
+
+    from skidsteer_env.cli import parser
+
+    p = parser()
+    (sub,) = (a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+    return {"": p} | dict(sub.choices)
+
+
+def test_help_text_has_no_rest_markup():
+    for name, p in _commands().items():
+        text = p.format_help()
+        for markup in ("``", ":func:", ":mod:", ":class:"):
+            assert markup not in text, (name, markup)
+
+
+# (a command of its own, the same as a flag of another): both parse to the same handler and
+# values, so they run the same
+SAME_COMMANDS = [
+    (["perf-env", "--vector", "2", "--duration", "1"], ["perf", "--env", "--vector", "2",
+                                                        "--duration", "1"]),
+    (["perf-memory", "--courses", "flat", "--json"], ["perf", "--memory", "--courses", "flat",
+                                                      "--json"]),
+    (["perf-discover", "--jobs", "1"], ["perf", "--discover", "--jobs", "1"]),
+    (["discover-self-test", "--trials", "2", "--seed", "3", "--out", "o"],
+     ["discover", "--self-test", "--trials", "2", "--seed", "3", "--out", "o"]),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("new", "flag"), SAME_COMMANDS, ids=[c[0][0] for c in SAME_COMMANDS])
+def test_new_commands_are_their_flag_forms(new, flag):
+    from skidsteer_env.cli import parser
+
+    a, b = vars(parser().parse_args(new)), vars(parser().parse_args(flag))
+    assert a.pop("command") == new[0] and b.pop("command") == flag[0]
+    assert a["handler"] is b["handler"]
+    assert a == {k: b[k] for k in a}
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["perf-memory", "--courses", "nowhere"], "no such course"),
+        (["perf", "--memory", "--courses", "nowhere"], "no such course"),
+        (["perf-env", "--vector", "0"], "--vector: 0 is not allowed"),
+        (["discover-self-test", "--trials", "0", "--out", "x"], "--trials: 0 is not allowed"),
+        (["discover", "--self-test", "--jobs", "0", "--out", "x"], "--jobs: 0 is not allowed"),
+        (["scenario", "settle", "--seed", "-1"], "--seed: -1 is not allowed"),
+    ],
+)
+def test_new_commands_and_shared_options_refuse_bad_values(tmp_path, capsys, argv, fragment):
+    argv = [str(tmp_path / a) if a == "x" else a for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and "Traceback" not in err
+    assert not (tmp_path / "x").exists()

@@ -1,0 +1,149 @@
+"""``skidsteer bench``: policies against the navigator over paired seeds, per course."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from skidsteer_env.cli.common import (
+    add_jobs,
+    add_json,
+    add_seed,
+    command_line,
+    count_arg,
+    distance_arg,
+    number,
+    print_json,
+)
+from skidsteer_env.errors import ConfigError
+
+
+def add(sub: argparse._SubParsersAction) -> None:
+    """Register ``bench``."""
+    bench = sub.add_parser("bench", help="policies against the navigator over seeds, per course")
+    bench.add_argument("--policy", default="navigator",
+                       help="navigator, navigator:KEY=VALUE,... (other navigator settings, e.g. "
+                       "slip_limit=0.5) or a saved SB3 model")  # fmt: skip
+    bench.add_argument("--vs", default=None, help="a second policy, side by side")
+    bench.add_argument("--courses", default="all", help="all, or ids separated by commas")
+    bench.add_argument("--episodes", type=count_arg, default=10, help="seeds per course")
+    bench.add_argument("--max-distance", type=distance_arg, default=None, help="m of each course")
+    add_seed(bench, 0, "the benchmark's seed")
+    add_jobs(bench, 1)
+    bench.add_argument("--randomise", action="append", default=[], metavar="KEY=VALUE",
+                       help="randomisation half-width (mass, friction, soil, soc, cg_height, "
+                       "speed), replacing the protocol's")  # fmt: skip
+    bench.add_argument(
+        "--perturb",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="start perturbation (lateral_m, heading_deg, speed_m_s)",
+    )
+    bench.add_argument(
+        "--observation-noise",
+        type=number(0.0, 1.0),
+        default=0.0,
+        help="std of the observation noise (learned policies only)",
+    )
+    bench.add_argument(
+        "--no-reference",
+        action="store_true",
+        help="do not add the navigator (no composite score then)",
+    )
+    bench.add_argument("--out", default="runs/bench",
+                       help="output folder; finished episodes are kept in OUT/episodes and a "
+                       "rerun with the same OUT resumes")  # fmt: skip
+    add_json(bench, "print the scores as JSON")
+    bench.set_defaults(handler=_bench)
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from skidsteer_env.bench import bench
+    from skidsteer_env.bench.output import markdown, write_bench
+
+    settings = _bench_settings(args)
+    results = bench(settings, args.jobs, progress=True, command_line=command_line(args),
+                    out_dir=args.out)  # fmt: skip
+    out = write_bench(results, args.out)
+    if args.json:
+        print_json(results.to_dict())
+    else:
+        print(markdown(results) + f"results in {out}/")
+    return 0
+
+
+def _bench_settings(args: argparse.Namespace):
+    """The benchmark's settings from the flags, every input checked (policies loaded, courses
+    and environment options built) before an episode runs."""
+    from skidsteer_env.bench import (
+        DEFAULT_RANDOMISE,
+        DEFAULT_START,
+        REFERENCE,
+        Settings,
+        course_list,
+    )
+    from skidsteer_env.courses import load_course
+    from skidsteer_env.envs.options import CourseFollowingConfig
+
+    policies = list(dict.fromkeys([args.policy] + ([args.vs] if args.vs else [])))
+    if not args.no_reference and REFERENCE not in policies:
+        policies.append(REFERENCE)
+    for p in policies:
+        _check_policy(p)
+    courses = course_list(args.courses)
+    if not courses:
+        raise ConfigError("--courses", args.courses, "no course named", "all, or ids with commas")
+    for course in courses:
+        load_course(course)
+    randomise = dict(DEFAULT_RANDOMISE) | _numbers("--randomise", args.randomise)
+    start = dict(DEFAULT_START) | _numbers("--perturb", args.perturb)
+    settings = Settings(tuple(policies), tuple(courses), args.episodes, args.max_distance,
+                        args.seed, randomise, start, args.observation_noise)  # fmt: skip
+    try:
+        CourseFollowingConfig.from_kwargs(settings.env_options())
+    except TypeError as exc:
+        raise ConfigError("skidsteer bench", "options", str(exc), "see --help") from None
+    return settings
+
+
+def _check_policy(policy: str) -> None:
+    """``navigator[:KEY=VALUE,...]`` or a loadable SB3 model file (a ConfigError otherwise)."""
+    from agents.policies import is_navigator, navigator_config
+
+    if is_navigator(policy):
+        navigator_config(policy)
+        return
+    if not Path(policy).is_file():
+        raise ConfigError(policy, "--policy", "no such policy", "navigator, or a saved model file")
+    import importlib.util
+
+    if importlib.util.find_spec("stable_baselines3") is None:
+        raise ConfigError(
+            policy,
+            "--policy",
+            "stable-baselines3 is not installed",
+            "the train extra: pip install -c constraints.txt -e '.[train]'",
+        )
+    from agents import SB3Policy
+
+    try:
+        SB3Policy(policy)
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(policy, "--policy", str(exc), "a PPO or SAC model .zip") from None
+
+
+def _numbers(flag: str, items: list[str]) -> dict[str, float]:
+    """``KEY=VALUE`` items as ``{key: float}`` (ranges are the environment options' check)."""
+    out: dict[str, float] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            out[key.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not key.strip():
+            raise ConfigError(flag, item, "not KEY=NUMBER", "e.g. mass=0.1")
+    return out
