@@ -501,10 +501,10 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         position = st.position
         rel = self.path.points_from(s, self._lookahead, float(position[0]), float(position[1]))
         yaw = float(st.rpy[2])
-        c, s = math.cos(yaw), math.sin(yaw)
+        cos, sin = math.cos(yaw), math.sin(yaw)
         rotation = self._rotation  # world to body frame, for (row) vectors on its left
-        rotation[0, 0] = rotation[1, 1] = c
-        rotation[0, 1], rotation[1, 0] = -s, s
+        rotation[0, 0] = rotation[1, 1] = cos
+        rotation[0, 1], rotation[1, 0] = -sin, sin
         return (rel @ rotation / 30.0).ravel()
 
     def _extra(self, name: str) -> np.ndarray:

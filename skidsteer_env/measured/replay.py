@@ -63,7 +63,9 @@ def vehicle_for(
     return cfg
 
 
-def _terrain(test: MeasuredTest):
+def terrain_of(test: MeasuredTest):
+    """The test's ground: (its soil or terrain, None) off a course, or (the course's terrain, the
+    course) for a test on a course (its file beside the test, else an id or path)."""
     spec = test.spec
     ref = spec.course_ref
     if ref is None:
@@ -196,7 +198,7 @@ def replay(
     time base (every substep's end for a test with targets only, at 50 Hz)."""
     started = clock.perf_counter()
     cfg = vehicle_for(test, vehicle, overrides)
-    terrain, course = _terrain(test)
+    terrain, course = terrain_of(test)
     spec = test.spec
     sim_cfg = SimConfig() if spec.time_step_s is None else SimConfig(time_step=spec.time_step_s)
     with Simulator(cfg, sim_cfg, terrain=terrain) as sim:

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from skidsteer_env.errors import SkidSteerError
-from skidsteer_env.measured.replay import _terrain, vehicle_for
+from skidsteer_env.measured.replay import terrain_of, vehicle_for
 from skidsteer_env.measured.spec import SIGNALS_FILE, TEST_FILE, load_test
 from skidsteer_env.terrain.ground import as_terrain
 from skidsteer_env.view.replay import Run, Track
@@ -27,7 +27,7 @@ def load_run(folder: str | os.PathLike) -> Run:
             )
     test = load_test(folder)
     track = Track(test.columns, str(folder / SIGNALS_FILE))
-    terrain, course = _terrain(test)
+    terrain, course = terrain_of(test)
     summary = _summary(folder)
     path = course.path.points if course is not None else None
     name = summary.get("course") or summary.get("scenario") or test.name
