@@ -52,10 +52,12 @@ def test_validation_marks_targets_and_predictions(validation):
     assert roles["LM motor torque"] == "prediction"
     assert roles["yaw total"] == roles["max roll"] == "calibration target"
     assert [m["motor"] for m in validation["motors"]] == ["LF", "LM", "LR", "RF", "RM", "RR"]
+    keys = {"id", "name", "unit", "paper", "threshold", "ours", "passed"}
     assert {c["name"] for c in validation["checks"]} and all(
-        set(c) - {"why"} == {"name", "paper", "ours", "passed"} for c in validation["checks"]
+        set(c) - {"why"} == keys for c in validation["checks"]
     )
     assert all(c["passed"] is False for c in validation["checks"] if "why" in c)
+    assert all("why" in c for c in validation["checks"] if not c["passed"])
 
 
 @pytest.mark.xfail(

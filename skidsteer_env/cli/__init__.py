@@ -90,8 +90,9 @@ def _terminate_as_interrupt():
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``skidsteer`` console script: 0 on success, 2 on bad input, 3 on a
-    numerical failure (each with a message on stderr and nothing written)."""
+    """Entry point of the ``skidsteer`` console script: 0 on success, 1 when ``validate`` misses
+    a paper figure, 2 on bad input, 3 on a numerical failure (each with a message on stderr and
+    nothing written)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         args = parser().parse_args(argv)

@@ -1,5 +1,6 @@
-"""``skidsteer validate``: the paper's tests beside ours (Table 1, the lane change), pass or fail
-per paper figure; ``--fit`` first fits the skid turn's unpublished numbers."""
+"""``skidsteer validate``: the paper's tests beside ours (Table 1, the lane change), pass or miss
+per paper figure with the reason of each miss; ``--fit`` first fits the skid turn's unpublished
+numbers. A test: exit 0 when every figure is met, 1 when one is missed, 2 on bad input."""
 
 from __future__ import annotations
 
@@ -38,7 +39,7 @@ def add(sub: argparse._SubParsersAction) -> None:
 def _validate(args: argparse.Namespace) -> int:
     from skidsteer_env.config import load_vehicle
     from skidsteer_env.io import to_jsonable
-    from skidsteer_env.validation.report import validate
+    from skidsteer_env.validation.report import console, exit_code, validate
 
     vehicle = load_vehicle(args.vehicle, args.overrides)  # a bad key stops before any run
     names = _fit_names(args.fit_params) if args.fit else ()
@@ -48,16 +49,8 @@ def _validate(args: argparse.Namespace) -> int:
         if args.fit:
             vehicle = _fit_skid_turn(vehicle, tmp, args.seed, names, args.ride_floor)
         report = validate(tmp, vehicle, spread=args.spread)
-    if args.json:
-        print(json.dumps(to_jsonable(report)))
-        return 0
-    for c in report["checks"]:
-        mark = "pass" if c["passed"] else "FAIL"
-        ours = "-" if c["ours"] is None else f"{c['ours']:.4g}"
-        print(f"  {mark}  {c['name']}: paper {c['paper']:.4g}, ours {ours}")
-    passed = sum(c["passed"] for c in report["checks"])
-    print(f"{passed} of {len(report['checks'])} paper figures met; report in {args.out}/")
-    return 0
+    print(json.dumps(to_jsonable(report)) if args.json else console(report, args.out))
+    return exit_code(report)
 
 
 def _fit_names(text: str | None) -> tuple[str, ...] | None:

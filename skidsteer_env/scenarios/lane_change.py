@@ -3,10 +3,11 @@
 From rest the navigator accelerates on a straight to 25 m/s (the paper's "initial
 acceleration"), then follows a cosine S of ``shift`` m (default 2 m) over ``length`` m
 (default 80 m), then straight again, holding speed. The summary reports the maximum roll (paper:
-under 8.25 deg), the lateral shift, and the power flows: the peak bus power (paper: up to
-150 kW during the initial acceleration) and the mean engine and generator power during the
-maneuver (paper: under 10 kW engine, about 15 kW generator, helped by regeneration on the inner
-wheels).
+under 8.25 deg), the lateral shift (final: the mean offset from 50 m past the S on; the peak
+offset and the overshoot past the target lane beside it), and the power flows: the peak bus
+power (paper: up to 150 kW during the initial acceleration) and the mean engine and generator
+power during the maneuver (paper: under 10 kW engine, about 15 kW generator, helped by
+regeneration on the inner wheels).
 """
 
 from __future__ import annotations
@@ -68,7 +69,8 @@ def _plot(shift: float):
 
     def outcome(s: dict) -> str:
         return (
-            f"{s['reason']}: shift {s['lateral_shift_m']:.2f} m, max roll "
+            f"{s['reason']}: final shift {s['lateral_shift_m']:.2f} m (peak "
+            f"{s['peak_lateral_offset_m']:.2f} m, overshoot {s['overshoot_m']:.2f} m), max roll "
             f"{s['max_roll_deg']:.1f} deg (paper < 8.25)"
         )
 
@@ -83,6 +85,13 @@ def _plot(shift: float):
         "lane change",
         outcome,
     )  # fmt: skip
+
+
+def _peak_offset(sig, shift: float, y_before: float) -> float:
+    """The largest lateral offset from the start lane toward ``shift`` (m, signed as ``shift``):
+    the overshoot past the target lane is this less the shift."""
+    toward = np.sign(shift) * (np.asarray(sig["y_m"]) - y_before)
+    return float(np.sign(shift) * np.max(toward))
 
 
 def lane_change(options: ScenarioOptions) -> ScenarioResult:
@@ -101,6 +110,8 @@ def lane_change(options: ScenarioOptions) -> ScenarioResult:
     after = x > RUN_UP_M + length + 50.0
     y_after = float(np.mean(sig["y_m"][after])) if after.any() else float(sig["y_m"][-1])
 
+    peak = _peak_offset(sig, shift, y_before)
+
     def mean_kw(name: str) -> float | None:
         return float(np.mean(sig[name][during]) / 1e3) if name in sig else None
 
@@ -112,6 +123,8 @@ def lane_change(options: ScenarioOptions) -> ScenarioResult:
             "target_speed_m_s": speed,
             "max_roll_deg": float(np.max(np.abs(sig["roll_deg"][during]))),
             "lateral_shift_m": y_after - y_before,
+            "peak_lateral_offset_m": peak,
+            "overshoot_m": max(0.0, abs(peak) - abs(shift)),
             "mean_speed_m_s": float(np.mean(sig["vx_m_s"][during])),
             "peak_power_kw": float(np.max(sig["bus_power_w"]) / 1e3)
             if "bus_power_w" in sig

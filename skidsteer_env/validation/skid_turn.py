@@ -21,6 +21,7 @@ from skidsteer_env.scenarios.skid_turn import (
     paper_skid_turn,
     skid_turn,
 )
+from skidsteer_env.validation.checks import Reason, check, explain
 from skidsteer_env.wheels import WHEELS
 
 CALIBRATION_TARGETS = (
@@ -103,40 +104,76 @@ def _target_rows(paper: dict[str, Any], s: dict[str, Any]) -> list[dict[str, Any
     return table
 
 
+# Why a check of the skid turn is missed, by check id (docs/PHYSICS.md 9.1-9.2, docs/VALIDATION.md);
+# formatted with the turn's summary, ``g_over_r`` (hub gear over wheel radius, per m) and the
+# check's ``ours``. The per-motor error's reason from the shipped fit comes first when it applies.
+SPIN_G_OVER_R = (45.0, 75.0)  # per m: what 360 deg in 10 s at 80 rad/s needs (PHYSICS.md 9.1)
+REASONS: dict[str, tuple[Reason, ...]] = {
+    "skid_turn.per_motor_torque": (
+        Reason(
+            "the calibration targets (side-mean torques and speeds, yaw, roll) leave the "
+            "split between the motors of a side open, and this vehicle is not fitted to them; "
+            "even prototype-skid-calibrated, fitted, misses it (docs/VALIDATION.md)"
+        ),
+    ),
+    "skid_turn.max_roll": (
+        Reason(
+            "the measured {paper_roll_deg:g} deg roll needs struts far softer than a road "
+            "vehicle's (ride near 0.4 Hz, as prototype-skid-calibrated has, which meets it); this "
+            "vehicle rolls {ours:.1f} deg on its own struts (docs/VALIDATION.md)",
+            lambda c: c["ours"] < c["paper_roll_deg"],
+        ),
+    ),
+    "skid_turn.yaw_total": (
+        Reason(
+            "the spin rate is the tread speed R x 80 rad/s / G: 360 deg in 10 s needs G / R of "
+            "{spin_lo:g}-{spin_hi:g} per m, this vehicle has {g_over_r:.1f} per m and turns "
+            "{ours:.0f} deg (a 25 m/s top speed at the motors' 1047 rad/s needs G / R under "
+            "42 per m, so the 25 m/s design cannot also spin as measured; docs/PHYSICS.md 9.1)",
+            lambda c: c["g_over_r"] < SPIN_G_OVER_R[0],
+        ),
+    ),
+    "skid_turn.drift": (
+        Reason(
+            "with G / R {g_over_r:.1f} per m ({spin_lo:g}-{spin_hi:g} needed, docs/PHYSICS.md "
+            "9.1) the treads run faster than the measured spin and the turn leaves its spot: "
+            "in place until {in_place_until_s:.1f} s, then an orbit",
+            lambda c: c["g_over_r"] < SPIN_G_OVER_R[0] and c["in_place_until_s"] is not None,
+        ),
+    ),
+}
+
+
 def _checks(paper: dict[str, Any], s: dict[str, Any], mae: float, paper_mae: float) -> list:
-    """The skid turn's pass/fail checks against the paper."""
+    """The skid turn's pass/fail checks against the paper (:func:`checks.check`)."""
+    roll, yaw = paper["roll_deg"]["measured"], paper["yaw_total_deg"]
+    lo, hi = sorted((yaw * (1.0 - YAW_TOLERANCE), yaw * (1.0 + YAW_TOLERANCE)))
     return [
-        {
-            "name": "skid turn: per-motor torque error (prediction) under the paper's model",
-            "paper": paper_mae,
-            "ours": mae,
-            "passed": mae < paper_mae,
-        },
-        {
-            "name": f"skid turn: max roll within {ROLL_TOLERANCE_DEG:g} deg of the measured",
-            "paper": paper["roll_deg"]["measured"],
-            "ours": s["max_roll_deg"],
-            "passed": abs(s["max_roll_deg"] - paper["roll_deg"]["measured"]) <= ROLL_TOLERANCE_DEG,
-        },
-        {
-            "name": f"skid turn: total yaw within {YAW_TOLERANCE:.0%}",
-            "paper": paper["yaw_total_deg"],
-            "ours": s["yaw_total_deg"],
-            "passed": abs(s["yaw_total_deg"] / paper["yaw_total_deg"] - 1.0) <= YAW_TOLERANCE,
-        },
-        {
-            "name": f"skid turn: spin in place (drift under {DRIFT_LIMIT_M} m)",
-            "paper": DRIFT_LIMIT_M,
-            "ours": s["drift_m"],
-            "passed": not s["drifted"],
-        },
-        {
-            "name": f"skid turn: every wheel on the ground (over {LIFTED_N:g} N)",
-            "paper": LIFTED_N,
-            "ours": min(s["min_wheel_load_n"].values()),
-            "passed": not s["wheels_lifted"],
-        },
-    ]
+        check("skid_turn.per_motor_torque", "skid turn: per-motor torque error (prediction)",
+              "N m", f"{paper_mae:g} (the paper's model)", f"< {paper_mae:g}", mae,
+              mae < paper_mae),
+        check("skid_turn.max_roll", "skid turn: max roll", "deg", f"{roll:g} (measured)",
+              f"{roll - ROLL_TOLERANCE_DEG:g} to {roll + ROLL_TOLERANCE_DEG:g}", s["max_roll_deg"],
+              abs(s["max_roll_deg"] - roll) <= ROLL_TOLERANCE_DEG),
+        check("skid_turn.yaw_total", "skid turn: total yaw in 10 s", "deg", f"{yaw:g} (measured)",
+              f"{lo:g} to {hi:g}", s["yaw_total_deg"], abs(s["yaw_total_deg"] / yaw - 1.0)
+              <= YAW_TOLERANCE),
+        check("skid_turn.drift", "skid turn: drift from the spot", "m", "spins in place",
+              f"< {DRIFT_LIMIT_M:g}", s["drift_m"], not s["drifted"]),
+        check("skid_turn.wheel_load", "skid turn: lowest wheel load", "N", "every wheel on the "
+              "ground", f"> {LIFTED_N:g}", min(s["min_wheel_load_n"].values()),
+              not s["wheels_lifted"]),
+    ]  # fmt: skip
+
+
+def _reason_context(vehicle, paper: dict[str, Any], s: dict[str, Any]) -> dict[str, Any]:
+    """What the reasons are formatted with: the turn's summary, the vehicle's G / R (per m)."""
+    from skidsteer_env.config import load_vehicle
+
+    cfg = vehicle if isinstance(vehicle, VehicleConfig) else load_vehicle(vehicle)
+    lo, hi = SPIN_G_OVER_R
+    return dict(s) | {"g_over_r": cfg.drive.gear_ratio / cfg.tire.radius, "spin_lo": lo,
+                      "spin_hi": hi, "paper_roll_deg": paper["roll_deg"]["measured"]}  # fmt: skip
 
 
 def skid_turn_validation(
@@ -147,8 +184,9 @@ def skid_turn_validation(
     (per-motor torque error against the measurement; not fitted), ``paper_model_torque_mae_nm``,
     ``motors`` (rows per motor: measured, paper model and ours, torque and speed, role
     "prediction"), ``table`` (every row, with role "calibration target" or "prediction"),
-    ``checks`` ([{name, paper, ours, passed}]) and the scenario ``summary``; ``spread`` adds
-    the spread under small perturbations (six more runs)."""
+    ``checks`` ([{id, name, unit, paper, threshold, ours, passed, why}], :mod:`.checks`) and
+    the scenario ``summary``; ``spread`` adds the spread under small perturbations (six more
+    runs)."""
     paper = paper_skid_turn()
     s = skid_turn(ScenarioOptions(vehicle=vehicle, params={"spread": spread})).summary
     motors, table, errors = _motor_rows(paper, s)
@@ -165,6 +203,8 @@ def skid_turn_validation(
             f"{fitted['spread']['delta_chi2']:g} of the best, the predicted error spans "
             f"{lo:.0f}-{hi:.0f} N m" + _leading_driver(fitted["spread"].get("drivers"))
         )
+    context = _reason_context(vehicle, paper, s)
+    explain(checks, REASONS, context)
     out = {
         "yaw_total_deg": s["yaw_total_deg"],
         "max_roll_deg": s["max_roll_deg"],
