@@ -7,6 +7,7 @@ import json
 import pytest
 
 from skidsteer_env.cli import main
+from skidsteer_env.cli.summary import run_lines
 from skidsteer_env.courses import COURSE_IDS
 from skidsteer_env.scenarios import ScenarioOptions, run_scenario
 from skidsteer_env.scenarios.course_run import run_course
@@ -40,12 +41,21 @@ def test_cross_track_error_on_flat_is_small():
     assert s["completed"]
     assert s["cross_track_rms_m"] < 0.05  # measured ~0.001 m on the straight
     assert s["mean_speed_m_s"] == pytest.approx(8.0, rel=0.15)  # from rest, so a bit below
+    lines = run_lines(s)  # the console leads with the tracking error, in m, rounded
+    assert lines[0].split()[:2] == ["cross-track", "error"]
+    assert f"RMS {s['cross_track_rms_m']:.3f} m" in lines[0]
+    speed = next(line for line in lines if line.split()[0] == "speed")
+    assert "target 8.00 m/s" in speed and f"mean {s['mean_speed_m_s']:.2f} m/s" in speed
+    assert not any("duration" in line for line in lines)
 
 
 def test_lane_change_shifts_one_lane_and_keeps_roll_in_bounds():
     s = run_scenario("lane-change").summary
     assert s["completed"]
     assert s["lateral_shift_m"] == pytest.approx(2.0, abs=0.3)
+    # the peak offset is reached on the way to the final one; the overshoot is its excess
+    assert s["peak_lateral_offset_m"] >= s["lateral_shift_m"] - 0.05
+    assert s["overshoot_m"] == pytest.approx(max(0.0, s["peak_lateral_offset_m"] - 2.0))
     assert s["max_roll_deg"] < 8.25  # the paper's bound
     assert s["mean_speed_m_s"] == pytest.approx(25.0, rel=0.1)  # speed held through the S
     assert s["peak_power_kw"] > 100.0  # the initial acceleration draws hard on the bus

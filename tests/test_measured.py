@@ -292,3 +292,23 @@ def test_calibrate_command_writes_the_fitted_vehicle(tmp_path, skid_run, capsys)
     assert report["parameters"]["effects.lateral_scrub.factor"] == pytest.approx(1.0, abs=0.02)
     cfg = yaml.safe_load((out / "vehicle.yaml").read_text())
     assert "lateral_scrub" in cfg["effects"]
+
+
+def test_compare_writes_an_index_that_links_each_plot_worst_first(skid_run, tmp_path):
+    """``report.md`` is the comparison's index: each channel row links its plot, the plots are
+    listed by the worst channel on each, and every linked file is one the comparison writes."""
+    import re
+
+    from skidsteer_env.measured.report import markdown, plot_parts
+
+    test = load_test(skid_run)
+    c = compare(test, replay(test, None, {"chassis.mass": 6000.0}), iso=False)
+    md = markdown(c)
+    listed = re.findall(r"^- \[(compare_[^]]+\.png)\]", md, flags=re.M)
+    assert sorted(listed) == sorted(plot_parts(c.channels)) and len(listed) > 1
+    rank = {name: i for i, (name, _) in enumerate(c.worst_first())}
+    first = [min(rank[n] for n in plot_parts(c.channels)[f]) for f in listed]
+    assert first == sorted(first) and first[0] == 0  # the worst channel's plot leads
+    rows = re.findall(r"^\| (\S+) \| \[plot\]\((compare_\S+\.png)\) \|", md, flags=re.M)
+    assert [n for n, _ in rows] == [n for n, _ in c.worst_first()]
+    assert all(n in plot_parts(c.channels)[f] for n, f in rows)

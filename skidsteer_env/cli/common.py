@@ -1,7 +1,7 @@
 """What the commands share: value types (numbers with bounds, counts, seeds, distances), the
 options several commands take (``--set``, ``--jobs``, ``--seed``, ``--json``, the vehicle and
-the simulation settings), each added by one function, the summary printed after a run and the
-staged output folder.
+the simulation settings), each added by one function, and the staged output folder (the
+summary printed after a run is :mod:`skidsteer_env.cli.summary`).
 
 A value type is an argparse ``type``: a bad value is refused while the command line is read
 (exit 2, the option and what is allowed named), before anything runs.
@@ -19,7 +19,6 @@ from typing import Any
 
 EXIT_BAD_INPUT = 2
 EXIT_NUMERICAL_FAILURE = 3
-SUMMARY_KEYS_SHOWN = 16
 MAX_DISTANCE_M = 100_000.0
 MAX_SEED = 2**31 - 1
 
@@ -135,32 +134,6 @@ def sim_config(args: argparse.Namespace):
 def command_line(args: argparse.Namespace) -> list[str]:
     """The command as typed: ``skidsteer`` and its arguments (set by ``main``)."""
     return list(getattr(args, "command_line", ["skidsteer"]))
-
-
-# in summary.json, not worth a console line each
-_NOT_SHOWN = ("paper", "package_version", "command_line", "overrides")
-
-
-def print_summary(summary: dict[str, Any], out: Path) -> None:
-    """The first lines of a run's summary and where its files are."""
-    shown = {k: v for k, v in summary.items() if k not in _NOT_SHOWN}
-    for key, value in list(shown.items())[:SUMMARY_KEYS_SHOWN]:
-        if isinstance(value, float):
-            value = f"{value:.4g}"
-        elif isinstance(value, dict):
-            value = json.dumps(_rounded(value))[:110]
-        elif isinstance(value, list):
-            value = f"[{len(value)} values]"
-        print(f"  {key:28s} {value}")
-    print(f"results in {out}/ (summary.json, signals.csv, *.png)")
-
-
-def _rounded(value: Any) -> Any:
-    if isinstance(value, float):
-        return round(value, 3)
-    if isinstance(value, dict):
-        return {k: _rounded(v) for k, v in value.items()}
-    return value
 
 
 def print_json(value: Any, indent: int | None = None) -> None:

@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from skidsteer_env.cli.common import command_line, print_summary, staged_folder
+from skidsteer_env.cli.common import command_line, staged_folder
+from skidsteer_env.cli.summary import print_summary
 
 DEMO_DISTANCE_M = 800.0
 

@@ -17,6 +17,7 @@ from skidsteer_env.cli.common import (
     staged_folder,
 )
 from skidsteer_env.errors import ConfigError
+from skidsteer_env.formatting import figure, label_and_unit, percent_change, with_error
 
 
 def add(sub: argparse._SubParsersAction) -> None:
@@ -144,16 +145,47 @@ def _discover(args: argparse.Namespace) -> int:
     if args.json:
         print_json(found.to_dict())
         return 0
-    for line in found.summary():
+    for line in discovery_lines(found):
         print(line)
-    for kind, g in found.gap.items():
-        if g is not None:
-            print(
-                f"  gap {kind}: {g['before']:.4g} -> {g['after']:.4g} "
-                f"(noise floor {found.noise_floor[kind]:.4g})"
-            )
     print(f"{found.evaluations} model evaluations, {found.runtime_s:.0f} s; report in {out}/")
     return 0
+
+
+def sizes_text(params: dict[str, float]) -> str:
+    """Effect sizes for reading: ``{'effects.payload.mass_kg': 1500.00001}`` -> "mass 1500 kg"."""
+    parts = []
+    for key, value in params.items():
+        label, unit = label_and_unit(key.split(".")[-1])
+        parts.append(f"{label} {figure(float(value))} {unit}".rstrip())
+    return ", ".join(parts)
+
+
+def gap_text(before: float, after: float) -> str:
+    """A gap before -> after with the change in per cent."""
+    change = percent_change(before, after)
+    return f"{figure(float(before))} -> {figure(float(after))}" + (f" ({change})" if change else "")
+
+
+def discovery_lines(found) -> list[str]:
+    """What discover found, for a person: the named effect with its sizes and units first,
+    then the rest of its summary, then the gaps before -> after (per cent) beside the floor."""
+    from skidsteer_env.measured.discover import CONFUSION_MARGIN
+
+    lines = found.summary()
+    sizes = sizes_text(found.parameters)
+    if found.verdict == "named":
+        tested = ("confirmed by the holdout" if found.holdout == "confirmed"
+                  else "untested: no holdout that sees it")  # fmt: skip
+        lines[0] = f"named: {found.named_effect}: {sizes} ({tested})"
+    elif found.verdict == "confused":
+        lines[0] = (f"cannot tell apart: {', '.join(found.confusion_set)} (scores within "
+                    f"{CONFUSION_MARGIN:g}); best {found.named_effect}: {sizes}")  # fmt: skip
+    for kind, g in found.gap.items():
+        if g is not None:
+            floor = found.noise_floor[kind]
+            lines.append(f"  gap {kind}: {gap_text(g['before'], g['after'])}, noise floor "
+                         f"{figure(None if floor is None else float(floor))}")  # fmt: skip
+    return lines
 
 
 def _self_test(args: argparse.Namespace) -> int:
@@ -163,7 +195,7 @@ def _self_test(args: argparse.Namespace) -> int:
     out = Path(args.out)
 
     def show(t, write) -> None:
-        write(f"  {t.line()}")
+        write(f"  {trial_line(t)}")
 
     with staged_folder(out) as tmp:
         result = self_test(tmp, args.trials, args.seed, args.jobs, progress=show, bar=True)
@@ -176,6 +208,18 @@ def _self_test(args: argparse.Namespace) -> int:
         f"{'-' if shrink is None else f'{shrink:.0%}'}; report in {out}/self_test.json"
     )
     return 0
+
+
+def trial_line(t) -> str:
+    """A self-test trial for the log: hidden effect and size (units), what was named and its
+    fitted size, the holdout's shrink, the time."""
+    group = ", ".join([t.named, *t.confounded_with])
+    found = t.named if t.verdict != "confused" else "{" + group + "}"
+    shrink = "-" if t.holdout_shrink is None else f"{t.holdout_shrink:.0%}"
+    fitted = f" ({sizes_text(t.fitted)})" if t.fitted else ""
+    hidden = f" ({sizes_text(t.size)})" if t.size else ""
+    return (f"{'ok' if t.correct else 'MISS':4s} hidden {t.hidden}{hidden} -> {t.verdict} "
+            f"{found}{fitted}; holdout shrink {shrink}; {t.runtime_s:.0f} s")  # fmt: skip
 
 
 def _calibrate(args: argparse.Namespace) -> int:
@@ -200,19 +244,23 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _print_calibration(result, out: Path) -> None:
-    """The fitted values with their intervals, the per-test fits and agreement, the gaps."""
+    """The fitted values with their units, errors and intervals, the per-test fits and their
+    agreement, chi2 and gap before -> after with the change in per cent."""
     for key, value in result.parameters.items():
+        unit = label_and_unit(key.split(".")[-1])[1]
+        err = result.stderr[key]
         lo, hi = result.interval[key]
-        print(f"  {key:40s} {value:12.6g} +- {result.stderr[key]:.3g}  95%: [{lo:.6g}, {hi:.6g}]")
+        print(f"  {key:40s} {with_error(value, err)} {unit}  95%: "
+              f"{figure(float(lo))} to {figure(float(hi))} {unit}")  # fmt: skip
         for name, t in result.per_test.get(key, {}).items():
-            print(f"    {name} alone: {t['value']:.6g} +- {t['stderr']:.3g}")
+            print(f"    {name} alone: {with_error(t['value'], t['stderr'])} {unit}")
         if key in result.consistency:
             c = result.consistency[key]
             print(f"    tests agree? Cochran Q {c['q']:.3g} on {c['dof']} dof, p = {c['p']:.2g}")
     for name, g in result.gap.items():
         x = result.chi2[name]
-        print(f"  {name}: chi2 {x['before']:.4g} -> {x['after']:.4g} (floor {x['floor']:.3g}), "
-              f"gap {g['before']:.4g} -> {g['after']:.4g}")  # fmt: skip
+        print(f"  {name}: chi2 {gap_text(x['before'], x['after'])} (floor "
+              f"{figure(float(x['floor']))}), gap {gap_text(g['before'], g['after'])}")  # fmt: skip
     print(f"  {result.verdict}")
     print(f"{result.evaluations} model evaluations, {result.runtime_s:.1f} s; results in {out}/")
 

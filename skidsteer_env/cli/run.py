@@ -10,10 +10,10 @@ from skidsteer_env.cli.common import (
     command_line,
     distance_arg,
     number,
-    print_summary,
     sim_config,
     staged_folder,
 )
+from skidsteer_env.cli.summary import print_summary
 from skidsteer_env.cli.views import camera_arg, check_video, make_video, speed_arg
 
 
@@ -61,5 +61,5 @@ def _run(args: argparse.Namespace) -> int:
             from skidsteer_env.view.cameras import Camera
 
             make_video(tmp, tmp / "run.mp4", Camera(args.camera), 30.0, args.video_speed)
-    print_summary(result.summary, out)
+    print_summary(result.summary, out, speed_given=args.speed is not None)
     return 0

@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from skidsteer_env.cli.common import add_sim, command_line, print_summary, sim_config, staged_folder
+from skidsteer_env.cli.common import add_sim, command_line, sim_config, staged_folder
+from skidsteer_env.cli.summary import print_summary
 
 
 def add(sub: argparse._SubParsersAction) -> None:
