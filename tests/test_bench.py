@@ -231,7 +231,8 @@ def test_bench_writes_its_tables_and_figures(tmp_path):
     assert len(segments) == 4 and segments.time_s.gt(0).all()  # one 50 m segment each
     weak = pd.read_csv(out / "weakness.csv")
     assert {"episode", "segment"} == set(weak.level)
-    assert "gains most" in (out / "bench.md").read_text()
+    md = (out / "bench.md").read_text()
+    assert "better than the navigator" in md and "source energy per km" in md
 
 
 BAD = [
@@ -266,3 +267,38 @@ def test_a_file_that_is_no_model_exits_2(tmp_path, capsys):
     fake.write_text("not a model")
     assert main(["bench", "--policy", str(fake), "--out", str(tmp_path / "o")]) == 2
     assert "not a PPO or SAC model" in capsys.readouterr().err
+
+
+def test_segments_and_episodes_count_energy_on_one_basis():
+    """The segments' source energy adds up to the episode's (the composite's basis, fuel and
+    battery chemical energy), and their bus energy to the episode's bus energy (one 50 m
+    segment: the whole stretch)."""
+    from skidsteer_env.bench.protocol import SEGMENT_M, run_task, tasks
+
+    settings = Settings(("navigator",), ("flat",), episodes=1, max_distance=SEGMENT_M, seed=1)
+    result = run_task(tasks(settings)[0], settings)
+    row, segs = result["row"], result["segments"]
+    assert row["outcome"] == "completed" and segs
+    source = sum(s["source_energy_kwh"] for s in segs)
+    assert source == pytest.approx(row["source_energy_kwh"], rel=1e-6)
+    assert source > sum(s["bus_energy_kwh"] for s in segs) > 0.0  # the battery's losses
+    assert sum(s["bus_energy_kwh"] for s in segs) == pytest.approx(row["bus_energy_kwh"], rel=1e-6)
+
+
+def test_the_weakness_headline_reads_as_words():
+    """Where a policy beats or trails the navigator, with the condition in words and its unit;
+    "nowhere" said as such."""
+    from skidsteer_env.bench.output import _extremes
+
+    table = pd.DataFrame([
+        {"policy": "p", "level": "episode", "condition": "mass_kg", "bin": "[6710, 7190]",
+         "gain": 0.084, "ci_low": 0.012, "ci_high": 0.21},
+        {"policy": "p", "level": "segment", "condition": "entry_soc", "bin": "SOC > 0.6",
+         "gain": -0.09, "ci_low": -0.11, "ci_high": -0.05},
+        {"policy": "q", "level": "episode", "condition": "mass_kg", "bin": "[6710, 7190]",
+         "gain": 0.01, "ci_low": -0.02, "ci_high": 0.03},
+    ])  # fmt: skip
+    p, q = _extremes(table).splitlines()
+    assert "better than the navigator most in episodes with chassis mass, kg in [6710, 7190]" in p
+    assert "worse most in segments with state of charge at the segment's entry: SOC > 0.6" in p
+    assert "clearly better than the navigator nowhere; clearly worse nowhere" in q

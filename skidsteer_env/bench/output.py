@@ -8,8 +8,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from skidsteer_env.bench import BenchResult
+from skidsteer_env.bench import BenchResult, stats
 from skidsteer_env.bench.plots import label, metrics_figure, outcomes_figure, weakness_figure
+from skidsteer_env.bench.protocol import REFERENCE
+from skidsteer_env.bench.weakness import condition_words
 from skidsteer_env.io import atomic_path, save_figure, write_json
 
 TABLE_METRICS = ("success", "time_s", "cross_track_rms_m", "source_energy_kwh_per_km",
@@ -58,6 +60,7 @@ def markdown(result: BenchResult) -> str:
     parts = [
         f"{s.episodes} episodes per policy and course (seed {s.seed}); mean [95 % CI]; "
         "time, tracking and per-km figures over completed episodes.\n",
+        composite_text(result) + "\n",
         _summary_md(result),
     ]
     if not result.comparison.empty:
@@ -65,6 +68,29 @@ def markdown(result: BenchResult) -> str:
     if not result.weakness.empty:
         parts.append(_weakness_md(result.weakness))
     return "\n".join(parts)
+
+
+def composite_text(result: BenchResult) -> str:
+    """What the composite is, on which energy basis, and why the navigator's is near 0, not 0."""
+    w = stats.WEIGHTS
+    text = (
+        f"Composite of an episode: 1 - ({w['time']:g} t / t_nav + {w['cross_track']:g} x / x_nav "
+        f"+ {w['energy']:g} e / e_nav), with t the time (no less than the speed targets' own), x "
+        "the cross-track RMS and e the source energy per km (fuel and battery chemical energy: "
+        "the one energy basis of episodes and segments alike), each over the navigator's median "
+        "on the course over the same seeds; 0.1 is 10 % less weighted cost than the navigator's "
+        "typical episode, a failed episode scores -1."
+    )
+    nav = result.summary
+    nav = nav[(nav.policy == REFERENCE) & (nav.course == "overall") & (nav.metric == "composite")]
+    if not nav.empty:
+        text += (
+            f" The navigator's own composite is {nav['mean'].iloc[0]:+.3f} overall, near 0 but "
+            "not 0 by construction: each term is normalised by the navigator's median, and the "
+            "score is the mean over its episodes of a sum of ratios (their spread does not cancel;"
+            " a failed episode counts -1)."
+        )
+    return text
 
 
 def _table(header: list[str], rows: list[list[str]]) -> str:
@@ -99,16 +125,39 @@ def _weakness_md(table: pd.DataFrame) -> str:
 
 
 def _extremes(table: pd.DataFrame) -> str:
-    """Per policy, the condition where it gains most and where it loses most against the
-    navigator (among bins whose interval excludes zero on that side)."""
+    """Per policy, in plain words, where it beats the navigator most and where it trails it
+    most (among bins whose 95 % interval excludes zero on that side)."""
     lines = []
     for policy, g in table.groupby("policy", sort=False):
         gains, losses = g[g.ci_low > 0], g[g.ci_high < 0]
-        best = _where(gains.loc[gains.gain.idxmax()]) if not gains.empty else "nowhere"
-        worst = _where(losses.loc[losses.gain.idxmin()]) if not losses.empty else "nowhere"
-        lines.append(f"- {label(policy)}: gains most {best}; loses most {worst}")
+        best = (
+            f"better than the navigator most {_where(gains.loc[gains.gain.idxmax()])}"
+            if not gains.empty
+            else "clearly better than the navigator nowhere"
+        )
+        worst = (f"worse most {_where(losses.loc[losses.gain.idxmin()])}"
+                 if not losses.empty else "clearly worse nowhere")  # fmt: skip
+        lines.append(f"- {label(policy)}: {best}; {worst} (clearly: the bin's 95 % interval "
+                     "excludes 0)")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
 def _where(row: pd.Series) -> str:
-    return f"at {row.condition} {row.bin} ({row.level}s, {row.gain:+.3g})"
+    """A weakness bin in words: "in episodes with chassis mass, kg in [6710, 7190] (composite
+    +0.084 [0.012, 0.21])"."""
+    words = condition_words(row.level, row.condition)
+    gain = f"composite {_ci(row.gain, row.ci_low, row.ci_high)}"
+    return f"in {row.level}s with {words}{_bin_words(row.bin)} ({gain})"
+
+
+def _bin_words(bin_label: str) -> str:
+    """A bin's label as the end of a phrase: "[a, b]" -> " in [a, b]", "0.28" -> " at 0.28", a
+    named bin ("SOC > 0.6", "soft soil") after a colon."""
+    text = str(bin_label)
+    if text.startswith("["):
+        return f" in {text}"
+    try:
+        float(text)
+    except ValueError:
+        return f": {text}"
+    return f" at {text}"

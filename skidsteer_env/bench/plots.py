@@ -13,7 +13,7 @@ SHOWN = {
     "cross_track_rms_m": "cross-track RMS, m (completed)",
     "source_energy_kwh_per_km": "source energy, kWh/km (completed)",
     "fuel_l_per_km": "fuel, l/km (completed)", "max_roll_deg": "max roll, deg",
-    "composite": "composite score (navigator ~ 0)",
+    "composite": "composite score (navigator near 0)",
 }  # fmt: skip
 
 
@@ -73,6 +73,8 @@ def weakness_figure(table: pd.DataFrame, gains: pd.DataFrame):
     condition) with CI whiskers, per policy; per-episode gains as dots."""
     import matplotlib.pyplot as plt
 
+    from skidsteer_env.bench.weakness import condition_words
+
     conds = list(dict.fromkeys(zip(table.level, table.condition, strict=True)))
     colour = {p: f"C{k}" for k, p in enumerate(dict.fromkeys(table.policy))}
     cols = 3
@@ -88,8 +90,9 @@ def weakness_figure(table: pd.DataFrame, gains: pd.DataFrame):
             ax.errorbar(g.x, g.gain, yerr=np.nan_to_num(err), fmt="o-", capsize=3,
                         color=colour[policy], label=label(policy))  # fmt: skip
         ax.axhline(0.0, color="k", lw=0.8)
-        ax.set_title(f"{cond} ({level}s)", fontsize=8)
-        ax.set_ylabel("composite gain", fontsize=8)
+        ax.set_title(f"by {level}", fontsize=8)
+        ax.set_xlabel(condition_words(level, cond), fontsize=8)
+        ax.set_ylabel("composite gain over navigator", fontsize=8)
     for ax in axes.ravel()[len(conds) :]:
         ax.axis("off")
     if conds:

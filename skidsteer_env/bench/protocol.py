@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from skidsteer_env.power.system import J_PER_KWH
+
 # Within the training randomisation of the shipped policies (agents/ppo_residual.yaml): chassis
 # mass +-10 %, hard-ground friction +-15 %, soft-soil strength 0.7-1.3 (5 levels); and the start
 # state of charge 0.6 +-50 % (0.3-0.9), so that low-charge driving is seen. Relative half-widths
@@ -29,6 +31,7 @@ DEFAULT_RANDOMISE: dict[str, float] = {"mass": 0.1, "friction": 0.15, "soil": 0.
 DEFAULT_START: dict[str, float] = {"lateral_m": 0.5, "heading_deg": 3.0, "speed_m_s": 1.0}
 SEGMENT_M = 50.0  # m of path per segment of the weakness analysis
 REFERENCE = "navigator"
+RECORD_FORMAT = 2  # of an episode's record (2: segments carry source energy); in the store's key
 PROGRESS_EVERY = 20  # steps between progress reports of an episode
 
 
@@ -153,7 +156,7 @@ def drive(env: Any, policy: Any, seed: int, report: Callable[[float], None] | No
     obs, info = env.reset(seed=seed)
     conditions = dict(info["conditions"])
     sim = env.unwrapped.sim
-    names = ("s", "time", "cross", "roll", "bus_kwh", "fuel_l", "soc")
+    names = ("s", "time", "cross", "roll", "bus_kwh", "source_kwh", "fuel_l", "soc")
     rows: list[tuple[float, ...]] = [_sample(info, sim)]
     done, start, shown = False, True, 0.0
     while not done:
@@ -182,12 +185,16 @@ def profile_time(env: Any, length: float) -> float:
 
 def _sample(info: dict[str, Any], sim: Any) -> tuple[float, ...]:
     """One step of the trace: arc length m, time s, cross-track m, roll deg, bus energy kWh,
-    fuel l, state of charge."""
+    source energy kWh (fuel LHV + battery chemical, as the episode's; the bus energy without a
+    power train), fuel l, state of charge."""
     power = sim.power
-    fuel = float(power.signals()["fuel_used_l"]) if power is not None else 0.0
-    soc = float(power.battery.soc) if power is not None else math.nan
+    if power is None:
+        return (info["progress_m"], info["time_s"], info["cross_track_m"], info["roll_deg"],
+                info["bus_energy_kwh"], info["bus_energy_kwh"], 0.0, math.nan)  # fmt: skip
+    source = (power.genset.engine.fuel_j + power.battery.chemical_j) / J_PER_KWH
     return (info["progress_m"], info["time_s"], info["cross_track_m"], info["roll_deg"],
-            info["bus_energy_kwh"], fuel, soc)  # fmt: skip
+            info["bus_energy_kwh"], float(source), float(power.signals()["fuel_used_l"]),
+            float(power.battery.soc))  # fmt: skip
 
 
 def episode_scores(trace: dict[str, np.ndarray], info: dict[str, Any], energy: dict) -> dict:
@@ -253,9 +260,10 @@ def _soft(course: Any, s: np.ndarray) -> np.ndarray:
 def segments(
     trace: dict[str, np.ndarray], info: dict[str, Any], course: Any, segment_m: float
 ) -> list[dict[str, float]]:
-    """Per ``segment_m`` of path the episode reached: time (s), cross-track RMS (m), bus energy
-    (kWh) and fuel (l) spent in it, its max |curvature| and |grade|, soft-soil fraction and the
-    state of charge at its entry; ``failed``: the episode ended there without completing."""
+    """Per ``segment_m`` of path the episode reached: time (s), cross-track RMS (m), source and
+    bus energy (kWh) and fuel (l) spent in it, its max |curvature| and |grade|, soft-soil
+    fraction and the state of charge at its entry; ``failed``: the episode ended there without
+    completing."""
     s, length = trace["s"], info["target_length_m"]
     n = int(length // segment_m)
     out: list[dict[str, float]] = []
@@ -277,6 +285,7 @@ def segments(
         out.append(_segment_conditions(j, a, b, course, trace, i0) | {
             "failed": 0.0, "time_s": float(trace["time"][i1] - trace["time"][i0]),
             "cross_track_rms_m": rms,
+            "source_energy_kwh": float(trace["source_kwh"][i1] - trace["source_kwh"][i0]),
             "bus_energy_kwh": float(trace["bus_kwh"][i1] - trace["bus_kwh"][i0]),
             "fuel_l": float(trace["fuel_l"][i1] - trace["fuel_l"][i0]),
         })  # fmt: skip

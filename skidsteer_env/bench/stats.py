@@ -15,7 +15,8 @@ composite score and the probability of improvement over the navigator.
   stretch: as the reward's progress, driving faster than the target earns nothing), x the
   cross-track RMS (m), e the source energy per km (kWh/km), each over the navigator's median on
   course c over the same seeds (x_nav at least 1 cm, so a perfectly straight track does not
-  divide by ~0). The navigator scores about 0; 0.1
+  divide by ~0). The navigator scores near 0 (not 0 by construction: the normalisers are
+  medians, the score a mean of ratios); 0.1
   is 10 % less weighted cost. A failed episode scores -1, as does any worse (the floor: twice
   the navigator's weighted cost counts as failing).
 * Probability of improvement (:func:`prob_improvement`): P(score_policy > score_nav) + P(=) / 2

@@ -7,7 +7,8 @@ should cost the episode under way, not the ones before it. Each finished episode
 
 The key is a SHA-256 over everything that decides the episode's numbers: the course, the
 episode's index and seed, the distance driven, the protocol's conditions (randomisation, start
-perturbation, observation noise), the segment length, the package version and the policy's
+perturbation, observation noise), the segment length, the package version, the record's format
+and the policy's
 files (a saved model's zip, with the ``config.yaml`` and normalisation statistics that
 :class:`agents.SB3Policy` reads beside it, by content, not by path: a retrained model at the same
 path is a new policy). The simulator's code is not in it beyond the package version: after
@@ -24,7 +25,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from skidsteer_env.bench.protocol import REFERENCE, Settings, Task
+from skidsteer_env.bench.protocol import RECORD_FORMAT, REFERENCE, Settings, Task
 from skidsteer_env.io import write_json
 
 
@@ -47,6 +48,7 @@ class EpisodeStore:
             "conditions": s.env_options(),
             "segment_m": s.segment_m,
             "package_version": __version__,
+            "record_format": RECORD_FORMAT,
         }
         return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()
 

@@ -7,7 +7,8 @@ Two levels, both paired (a policy's episode against the navigator's on the same 
   of charge) and by features of the driven stretch (its max curvature and max grade, its
   soft-soil fraction); intervals by bootstrap over the bin's episodes;
 * segments (every ``segment_m`` of path): a local composite with the same weights, normalised
-  per course and segment by the navigator's median there (energy: bus energy per km, at least
+  per course and segment by the navigator's median there (energy: source energy per km, fuel
+  and battery chemical energy as in the episode's composite, the normaliser at least
   0.1 kWh/km), failing in the segment scoring -1; the gain is policy - navigator on the same
   seed and segment, binned by the segment's max curvature, max grade, soft-soil fraction and
   state of charge at its entry (fixed edges, :data:`SEGMENT_BINS`); intervals by a cluster
@@ -30,6 +31,11 @@ EPISODE_CONDITIONS = {
     "friction_scale": "hard-ground friction factor", "start_soc": "start state of charge",
     "course_max_curvature_1_m": "course max curvature, 1/m",
     "course_max_grade": "course max grade", "course_soft_fraction": "course soft-soil fraction",
+}  # fmt: skip
+SEGMENT_CONDITIONS = {
+    "max_curvature_1_m": "segment max curvature, 1/m", "max_grade": "segment max grade",
+    "soft_fraction": "segment soft-soil fraction",
+    "entry_soc": "state of charge at the segment's entry",
 }  # fmt: skip
 SEGMENT_BINS = {  # condition: (edges, labels)
     "max_curvature_1_m": ((0.0, 0.01, 0.05, math.inf),
@@ -55,11 +61,11 @@ def _bins(values: pd.Series) -> pd.Series:
     ranges; a condition that never varies gives one bin."""
     v = values.astype(float)
     if v.nunique() <= 1:
-        return pd.Series([f"all ({v.iloc[0]:.3g})"] * len(v), index=v.index)
+        return pd.Series([f"all ({v.iloc[0]:.4g})"] * len(v), index=v.index)
     if v.nunique() <= 3:
-        return v.map(lambda x: f"{x:.3g}")
+        return v.map(lambda x: f"{x:.4g}")
     cut = pd.qcut(v, 3, duplicates="drop")
-    return cut.map(lambda iv: f"[{iv.left:.3g}, {iv.right:.3g}]").astype(str)
+    return cut.map(lambda iv: f"[{iv.left:.4g}, {iv.right:.4g}]").astype(str)
 
 
 def episode_table(episodes: pd.DataFrame, seed: int) -> pd.DataFrame:
@@ -88,7 +94,7 @@ def segment_gains(segments: pd.DataFrame, segment_m: float) -> pd.DataFrame:
     if segments.empty or REFERENCE not in set(segments.policy):
         return pd.DataFrame()
     seg = segments.copy()
-    seg["energy_kwh_per_km"] = seg.bus_energy_kwh / (segment_m / 1000.0)
+    seg["energy_kwh_per_km"] = seg.source_energy_kwh / (segment_m / 1000.0)
     key = ["course", "segment"]
     ok = seg[(seg.policy == REFERENCE) & (seg.failed < 0.5)]
     ref = ok.groupby(key)[["time_s", "cross_track_rms_m", "energy_kwh_per_km"]].median()
@@ -155,3 +161,9 @@ def weakness(
     table = pd.concat([episode_table(episodes, seed), segment_table(gains, seed)],
                       ignore_index=True)  # fmt: skip
     return table, gains
+
+
+def condition_words(level: str, condition: str) -> str:
+    """A condition in words with its unit ("chassis mass, kg"), for labels and headlines."""
+    table = EPISODE_CONDITIONS if level == "episode" else SEGMENT_CONDITIONS
+    return table.get(condition, condition)
