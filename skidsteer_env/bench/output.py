@@ -85,7 +85,7 @@ def composite_text(result: BenchResult) -> str:
     nav = nav[(nav.policy == REFERENCE) & (nav.course == "overall") & (nav.metric == "composite")]
     if not nav.empty:
         text += (
-            f" The navigator's own composite is {nav['mean'].iloc[0]:+.3f} overall, near 0 but "
+            f" The navigator's own composite is {nav['mean'].iloc[0]:+.3f} overall, "
             "not 0 by construction: each term is normalised by the navigator's median, and the "
             "score is the mean over its episodes of a sum of ratios (their spread does not cancel;"
             " a failed episode counts -1)."

@@ -79,7 +79,8 @@ def weakness_figure(table: pd.DataFrame, gains: pd.DataFrame):
     colour = {p: f"C{k}" for k, p in enumerate(dict.fromkeys(table.policy))}
     cols = 3
     rows = -(-len(conds) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False,
+                             layout="constrained")  # fmt: skip
     for ax, (level, cond) in zip(axes.ravel(), conds, strict=False):
         part = table[(table.level == level) & (table.condition == cond)]
         for policy, g in part.groupby("policy", sort=False):
@@ -95,7 +96,8 @@ def weakness_figure(table: pd.DataFrame, gains: pd.DataFrame):
         ax.set_ylabel("composite gain over navigator", fontsize=8)
     for ax in axes.ravel()[len(conds) :]:
         ax.axis("off")
-    if conds:
-        axes[0, 0].legend(fontsize=7)
-    fig.tight_layout()
+    if conds:  # one legend for every panel, above them (outside the data)
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside upper center", ncol=max(1, len(labels)),
+                   fontsize=8, frameon=False)  # fmt: skip
     return fig

@@ -289,7 +289,7 @@ def _map_plot(path: Path, soil_map):
         from matplotlib.collections import LineCollection
         from matplotlib.lines import Line2D
 
-        fig, ax = pyplot().subplots(figsize=(8, 7))
+        fig, ax = pyplot().subplots(figsize=(9, 7), layout="constrained")
         pts = path.points
         colors, names = _soil_colors(soil_map, pts[:, 0], pts[:, 1])
         segs = np.stack([pts[:-1], pts[1:]], axis=1)
@@ -298,20 +298,36 @@ def _map_plot(path: Path, soil_map):
         driven = LineCollection(np.stack([xy[:-1], xy[1:]], axis=1), cmap="viridis", lw=1.8)
         driven.set_array(sig["vx_m_s"][:-1])
         ax.add_collection(driven)
-        fig.colorbar(driven, ax=ax, shrink=0.7, label="speed (m/s)")
-        ax.plot(*xy[0], "^", color="tab:green", ms=11, mec="k", label="start")
-        ax.plot(*xy[-1], "s", color="tab:red", ms=10, mec="k", label="end")
-        soil_keys = [Line2D([], [], color=c, lw=6, alpha=0.55, label=n)
+        ends = xy[np.isfinite(xy).all(axis=1)][[0, -1]]
+        # the end an open ring under the start, so that a loop's coinciding ends both show
+        ax.plot(*ends[0], "^", color="tab:green", ms=10, mec="k", label="start", zorder=5)
+        ax.plot(*ends[1], "s", ms=15, mfc="none", mec="tab:red", mew=2.5, label="end", zorder=4)
+        soil_keys = [Line2D([], [], color=c, lw=6, alpha=0.55, label=f"soil: {n}")
                      for n, c in zip(names, _soil_colors_of(names), strict=True)]  # fmt: skip
-        ax.legend(handles=[*ax.get_legend_handles_labels()[0], *soil_keys], fontsize=8)
-        ax.autoscale()
-        ax.set_aspect("equal")
+        _map_extent(ax, np.vstack([pts, xy]))
+        wide = np.ptp(ax.get_xlim()) > 1.6 * np.ptp(ax.get_ylim())
+        fig.colorbar(driven, ax=ax, label="speed (m/s)", location="bottom" if wide else "right",
+                     shrink=0.6, aspect=30)  # fmt: skip
+        ax.legend(handles=[*ax.get_legend_handles_labels()[0], *soil_keys], fontsize=8,
+                  loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)  # fmt: skip
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_title(f"{title_of('map', summary)}\n{_outcome(summary)}", fontsize=10)
         return fig
 
     return plot
+
+
+def _map_extent(ax: Any, xy: np.ndarray, least: float = 0.25) -> None:
+    """Equal axes around ``xy`` with some margin, the shorter side at least ``least`` of the
+    longer (a straight course is a strip, not a line)."""
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    span = np.maximum(hi - lo, least * float(np.max(hi - lo)) + 1e-9)
+    mid, half = 0.5 * (lo + hi), 0.55 * span
+    ax.set_xlim(mid[0] - half[0], mid[0] + half[0])
+    ax.set_ylim(mid[1] - half[1], mid[1] + half[1])
+    ax.set_aspect("equal", adjustable="box")
 
 
 def _soil_colors_of(names: list[str]) -> list[tuple[float, ...]]:
@@ -335,11 +351,22 @@ def _run_plot(soil_map):
     def plot(sig: dict[str, np.ndarray], summary: dict[str, Any]):
         fig = base(sig, summary)
         ax = fig.axes[-1]
+        from matplotlib.patches import Patch
+
         colors, names = _soil_colors(soil_map, sig["x_m"], sig["y_m"])
         lo = float(np.min(sig["z_m"]))
-        ax.scatter(sig["time_s"], np.full(len(colors), lo), c=colors, marker="s", s=12,
-                   label="soil: " + ", ".join(names))  # fmt: skip
-        ax.legend(fontsize=7, loc="best")
+        ax.scatter(sig["time_s"], np.full(len(colors), lo), c=colors, marker="s", s=12)
+        under = sorted(set(soil_map.dominant(sig["x_m"], sig["y_m"]).tolist()))
+        keys = [Patch(color=_soil_colors_of([names[i]])[0], label=f"soil: {names[i]}")
+                for i in under]  # fmt: skip
+        ax.legend(
+            handles=[*ax.get_legend_handles_labels()[0], *keys],
+            fontsize=7,
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            borderaxespad=0.0,
+            frameon=False,
+        )
         return fig
 
     return plot

@@ -78,9 +78,10 @@ def _plot(shift: float):
         [
             Panel("y (m)", ["y_m"], [(0.0, "lane"), (shift, "target lane")]),
             Panel("speed (m/s)", ["vx_m_s", "speed_target_m_s"]),
-            Panel("roll (deg)", ["roll_deg"], [(8.25, "paper: under 8.25"), (-8.25, "")]),
-            power_panel(refs=[(150.0, "paper: peak bus"), (15.0, "paper: generator in the S"),
-                              (10.0, "paper: engine under")]),
+            Panel("roll (deg)", ["roll_deg"], [(8.25, "paper: under 8.25"), (-8.25, "", "paper")]),
+            power_panel(refs=[(150.0, "paper: peak bus up to 150 kW"),
+                              (15.0, "paper: generator about 15 kW in the S"),
+                              (10.0, "paper: engine under 10 kW in the S")]),
         ],
         "lane change",
         outcome,

@@ -25,7 +25,7 @@ from skidsteer_env.scenarios.base import (
     base_summary,
     make_simulator,
 )
-from skidsteer_env.scenarios.plots import Panel, power_panel, time_plot, wheels_panel
+from skidsteer_env.scenarios.plots import Panel, per_wheel, power_panel, time_plot, wheels_panel
 from skidsteer_env.sim import Simulator
 from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.wheels import WHEELS
@@ -118,12 +118,12 @@ def settle(options: ScenarioOptions) -> ScenarioResult:
     )
     sim.close()
     initial = {"drop_m": p.drop}
-    share = [(weight / 6.0, "weight / 6")]
+    share = [(weight / 6.0e3, "weight / 6", "target")]  # kN, as the panel
     plots = {
         "settle": time_plot(
             [
                 Panel("z (m)", ["z_m"]),
-                wheels_panel("Fz (N)", "wheel_{}_fz_n", dict.fromkeys(WHEELS.names, share)),
+                Panel("Fz (kN)", per_wheel("wheel_{}_fz_n"), share, split=True),
                 wheels_panel("arm (deg)", "roadarm_{}_deg"),
             ],
             "settle",
@@ -297,7 +297,7 @@ def _long_plot(title: str):
         [
             Panel("speed (m/s)", ["vx_m_s"], [(target, "target" if title == "accel" else "start")]),
             Panel("pitch (deg)", ["pitch_deg"]),
-            wheels_panel("Fz (N)", "wheel_{}_fz_n"),
+            wheels_panel("Fz (kN)", "wheel_{}_fz_n"),
             wheels_panel("slip (-)", "wheel_{}_slip"),
             power_panel(("bus_power_w", "battery_power_w", "generator_power_w", "brake_power_w")),
             Panel("SOC (-)", ["soc"]),

@@ -1,12 +1,15 @@
 """PNG plots of scenario and run signals (matplotlib, headless Agg backend, imported when a
 plot is drawn: pyplot costs ~0.5 s of import that an environment worker never needs).
 
-A figure is a stack of :class:`Panel` s against time: power in kW, legends in words (``bus``,
-``battery``, the wheel names ``LF``..``RR``), per-wheel quantities as small multiples (the
-left and the right side side by side, front solid, middle dashed, rear dotted) so six lines
-never sit on one another, reference lines (targets, the paper's figures) dashed and labelled.
-The title names the maneuver, the terrain or course and the vehicle; the run's outcome is
-written on the figure.
+A figure is a stack of :class:`Panel` s against time: power in kW, forces in kN, legends in
+words (``bus``, ``battery``, the wheel names ``LF``..``RR``) outside the data on the right,
+per-wheel quantities as small multiples (the left and the right side side by side, front solid,
+middle dashed, rear dotted), the bus power drawn wide and pale under the battery's so that the
+two stay visible where they are equal, the generator dashed over the engine. Reference lines
+carry their label on the line and a look by what they are (:data:`REF_STYLES`: a target grey
+dashed, the paper's figure purple dash-dot, a measurement black dotted); per-wheel means of the
+paper (measured and the paper's model) are markers at the right end of the wheel's line. The
+title names the maneuver, the terrain or course and the vehicle, the run's outcome under it.
 """
 
 from __future__ import annotations
@@ -30,7 +33,23 @@ LABELS = {
 SIDE_COLORS = {"L": ("#08306b", "#2171b5", "#6baed6"), "R": ("#67000d", "#cb181d", "#fb6a4a")}
 AXLE_STYLES = ("-", "--", ":")
 _WHEEL = re.compile(r"_(LF|LM|LR|RF|RM|RR)_")
-Ref = tuple[float | str, str]  # a value, or the summary key that holds it; its label
+# a value (or the summary key that holds it), its label and, optionally, its kind (a key of
+# REF_STYLES; by default "paper" for a label that starts so, "measured" for one that says so,
+# else "target")
+Ref = tuple[float | str, str] | tuple[float | str, str, str]
+REF_STYLES = {
+    "target": {"color": "0.35", "ls": "--", "lw": 1.0},
+    "paper": {"color": "#6a3d9a", "ls": "-.", "lw": 1.3},
+    "measured": {"color": "k", "ls": ":", "lw": 1.8},
+}
+MEAN_MARKERS = {"measured": {"marker": "o"}, "paper": {"marker": "D", "mfc": "none", "mew": 1.4}}
+LINE_STYLES = {  # the power flows: the bus wide and pale beneath, the generator dashed
+    "bus_power_w": {"color": "C3", "lw": 3.0, "alpha": 0.4, "zorder": 1},
+    "battery_power_w": {"color": "C2", "lw": 1.1}, "engine_power_w": {"color": "C1", "lw": 1.1},
+    "generator_power_w": {"color": "C0", "lw": 1.2, "ls": "--"},
+    "brake_power_w": {"color": "C4", "lw": 1.1},
+}  # fmt: skip
+LABEL_GAP = 0.09  # of the axes' height between two reference labels
 
 
 def pyplot() -> Any:
@@ -55,8 +74,16 @@ def label(name: str) -> str:
 
 
 def scale(name: str) -> float:
-    """Factor from the signal's unit to the plotted one (W to kW)."""
-    return 1e-3 if name.endswith("_w") else 1.0
+    """Factor from the signal's unit to the plotted one (W to kW, N to kN)."""
+    return 1e-3 if name.endswith(("_w", "_n")) else 1.0
+
+
+def ref_kind(ref: Ref) -> str:
+    """A reference's kind (:data:`Ref`)."""
+    if len(ref) > 2:
+        return str(ref[2])
+    text = ref[1].lower()
+    return "paper" if text.startswith("paper") else "measured" if "measured" in text else "target"
 
 
 def wheel_style(wheel: str) -> dict[str, Any]:
@@ -67,14 +94,17 @@ def wheel_style(wheel: str) -> dict[str, Any]:
 
 @dataclass
 class Panel:
-    """One row: y label (with its unit), signal names, reference lines ``(value, label)``
-    (``wheel_refs``: per wheel), and ``split`` for per-wheel signals drawn left | right."""
+    """One row: y label (with its unit), signal names, reference lines (:data:`Ref`;
+    ``wheel_refs``: per wheel, drawn as markers at the line's end), ``points`` (time s, value,
+    label: a figure of the paper at one time), and ``split`` for per-wheel signals drawn
+    left | right."""
 
     ylabel: str
     names: Sequence[str]
     refs: Sequence[Ref] = ()
     split: bool = False
     wheel_refs: dict[str, Sequence[Ref]] = field(default_factory=dict)
+    points: Sequence[tuple[float, float, str]] = ()
 
 
 def wheels_panel(ylabel: str, pattern: str, wheel_refs=None) -> Panel:
@@ -94,11 +124,11 @@ def time_plot(
     outcome: Callable[[dict[str, Any]], str] | None = None,
 ):
     """A figure of stacked ``panels`` against ``time_s`` (module docstring); ``outcome``
-    gives the text written on it from the summary."""
+    gives the line written under the title from the summary."""
 
     def plot(signals: dict[str, np.ndarray], summary: dict[str, Any]):
         rows = [p if isinstance(p, Panel) else Panel(p[0], p[1]) for p in panels]
-        fig = pyplot().figure(figsize=(9, 2.2 * len(rows) + 0.6))
+        fig = pyplot().figure(figsize=(11, 2.2 * len(rows) + 0.8), layout="constrained")
         grid = fig.add_gridspec(len(rows), 2)
         t = signals["time_s"]
         first = None
@@ -110,11 +140,8 @@ def time_plot(
             if k == len(rows) - 1:
                 for ax in axes:
                     ax.set_xlabel("time (s)")
-        fig.suptitle(title_of(title, summary), fontsize=11)
-        if outcome is not None:
-            fig.text(0.99, 0.995, outcome(summary), ha="right", va="top", fontsize=8,
-                     bbox={"fc": "#fff6d5", "ec": "0.6"})  # fmt: skip
-        fig.tight_layout(rect=(0, 0, 1, 0.97))
+        head = title_of(title, summary)
+        fig.suptitle(head + (f"\n{outcome(summary)}" if outcome is not None else ""), fontsize=10)
         return fig
 
     return plot
@@ -131,19 +158,70 @@ def _draw(axes: list, panel: Panel, t: np.ndarray, signals: dict[str, np.ndarray
             lab = label(name)
             if side is not None and not lab.startswith(side):
                 continue
-            style = wheel_style(lab) if side is not None else {}
-            ax.plot(t, signals[name] * scale(name), label=lab, lw=1.1, **style)
-            for value, text in panel.wheel_refs.get(lab, ()):
-                ax.axhline(value, lw=0.9, alpha=0.8, label=f"{lab} {text}", **style)
-        for value, text in panel.refs:
-            v = summary.get(value) if isinstance(value, str) else value
-            if v is not None:
-                ax.axhline(v, color="k", ls="--", lw=0.9, label=text)
+            style = wheel_style(lab) if side is not None else LINE_STYLES.get(name, {})
+            ax.plot(t, signals[name] * scale(name), label=lab, **({"lw": 1.1} | style))
+            if lab in panel.wheel_refs:
+                _wheel_means(ax, t, panel.wheel_refs[lab], wheel_style(lab))
+        lines = [(summary.get(r[0]) if isinstance(r[0], str) else r[0], r[1], ref_kind(r))
+                 for r in panel.refs]  # fmt: skip
+        lines = [(v, text, kind) for v, text, kind in lines if v is not None]
+        for v, _, kind in lines:
+            ax.axhline(v, **REF_STYLES[kind])
+        for time, value, text in panel.points:
+            ax.plot([time], [value], "*", ms=12, color=REF_STYLES["paper"]["color"], mec="k")
+            ax.annotate(text, (time, value), xytext=(-6, 6), textcoords="offset points",
+                        ha="right", fontsize=7, color=REF_STYLES["paper"]["color"])  # fmt: skip
         ax.set_ylabel(panel.ylabel + (f" {'left' if side == 'L' else 'right'}" if side else ""))
         ax.grid(alpha=0.3)
+        _label_refs(ax, [(v, text, kind) for v, text, kind in lines if text])
         handles, _ = ax.get_legend_handles_labels()
-        if len(handles) > 1 or panel.refs:
-            ax.legend(fontsize=7, ncol=3, loc="best")
+        if panel.wheel_refs:
+            handles += _mean_keys(panel.wheel_refs)
+        if len(handles) > 1:
+            ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                      borderaxespad=0.0, frameon=False)  # fmt: skip
+
+
+def _wheel_means(ax: Any, t: np.ndarray, refs: Sequence[Ref], style: dict[str, Any]) -> None:
+    """Per-wheel reference means as markers just past the end of the wheel's line."""
+    if not len(refs) or not len(t):
+        return
+    x = float(t[-1]) + 0.03 * float(t[-1] - t[0])
+    for r in refs:
+        marker = MEAN_MARKERS.get(ref_kind(r), MEAN_MARKERS["measured"])
+        ax.plot([x], [r[0]], ls="none", ms=6, color=style["color"], mec=style["color"], **marker)
+
+
+def _mean_keys(wheel_refs: dict[str, Sequence[Ref]]) -> list:
+    """Legend keys of the per-wheel markers (one per kind present)."""
+    from matplotlib.lines import Line2D
+
+    kinds = dict.fromkeys(ref_kind(r) for refs in wheel_refs.values() for r in refs)
+    words = {"measured": "measured mean", "paper": "paper model mean"}
+    return [Line2D([], [], ls="none", color="0.3", ms=6, label=words.get(k, k),
+                   **MEAN_MARKERS.get(k, MEAN_MARKERS["measured"])) for k in kinds]  # fmt: skip
+
+
+def _label_refs(ax: Any, lines: list[tuple[float, str, str]]) -> None:
+    """Each reference's label on its line at the right end, pushed apart so that none sits on
+    another (at least :data:`LABEL_GAP` of the axes' height between two)."""
+    if not lines:
+        return
+    lo, hi = ax.get_ylim()
+    top = max(v for v, _, _ in lines)
+    if hi > lo and (top - lo) / (hi - lo) > 0.85:  # headroom for the label over the top line
+        hi = top + 0.15 * (hi - lo)
+        ax.set_ylim(lo, hi)
+    order = sorted(lines, key=lambda r: r[0])
+    ys = [(v - lo) / (hi - lo) if hi > lo else 0.5 for v, _, _ in order]
+    for i in range(1, len(ys)):
+        ys[i] = max(ys[i], ys[i - 1] + LABEL_GAP)
+    shift = max(0.0, ys[-1] - 0.97)
+    ys = [y - shift for y in ys]
+    for (_, text, kind), y in zip(order, ys, strict=True):
+        ax.text(0.995, y + 0.01, text, transform=ax.transAxes, ha="right", va="bottom",
+                fontsize=7, color=REF_STYLES[kind]["color"],
+                bbox={"fc": "white", "ec": "none", "alpha": 0.75, "pad": 0.5})  # fmt: skip
 
 
 def power_panel(names: Sequence[str] = ("engine_power_w", "generator_power_w",

@@ -297,12 +297,13 @@ def _plot(paper: dict[str, Any]):
 
     return time_plot(
         [
-            Panel("yaw (deg)", ["yaw_unwrapped_deg"], [(paper["yaw_total_deg"], "paper, at 10 s")]),
+            Panel("yaw (deg)", ["yaw_unwrapped_deg"], points=[
+                (10.0, paper["yaw_total_deg"], f"paper: {paper['yaw_total_deg']:g} deg in 10 s")]),
             Panel("roll, pitch (deg)", ["roll_deg", "pitch_deg"],
-                  [(roll["measured"], "measured max roll"), (roll["model"], "paper model")]),
+                  [(roll["measured"], "measured max roll"), (roll["model"], "paper model max")]),
             wheels_panel("motor torque (N m)", "motor_{}_torque_nm", refs("torque_nm")),
             wheels_panel("motor speed (rad/s)", "motor_{}_speed_rad_s", refs("speed_rad_s")),
-            wheels_panel("Fz (N)", "wheel_{}_fz_n"),
+            wheels_panel("Fz (kN)", "wheel_{}_fz_n"),
         ],
         "skid turn",
         outcome,

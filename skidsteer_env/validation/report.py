@@ -163,21 +163,22 @@ def _power_figure(sig: dict[str, np.ndarray], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from skidsteer_env.scenarios.plots import LINE_STYLES, REF_STYLES
+
     t = sig["time_s"]
-    fig, ax = plt.subplots(figsize=(8, 3.6))
+    fig, ax = plt.subplots(figsize=(9, 3.6), layout="constrained")
     for name, label in FLOWS:
         if name in sig:
-            ax.plot(t, sig[name] / 1e3, label=label, lw=1.2)
+            ax.plot(t, sig[name] / 1e3, label=label, **({"lw": 1.2} | LINE_STYLES.get(name, {})))
     s_samples = in_s(sig)
     if s_samples.any():
         ax.axvspan(float(t[s_samples][0]), float(t[s_samples][-1]), color="0.85", label="the S")
-    ax.axhline(150.0, color="k", ls=":", lw=0.8, label="paper: up to 150 kW")
+    ax.axhline(150.0, label="paper: up to 150 kW", **REF_STYLES["paper"])
     ax.set_xlabel("time (s)")
     ax.set_ylabel("power (kW)")
     ax.set_title("lane change: power flows")
-    ax.legend(fontsize=7, ncol=3)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
     with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=110)
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
     plt.close(fig)
