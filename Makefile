@@ -1,5 +1,5 @@
-# Quick start: `make demo` (set up everything the README's commands need, training included, and
-# run the main job headless) and `make test` (set up, run the checks).
+# Quick start: `make demo` (the package alone, what the demo needs: no torch, Ray or tensorboard;
+# then the main job headless) and `make test` (set up with the test extras, run the checks).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -12,6 +12,11 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+# the package and its own dependencies only: what `skidsteer demo` runs on
+$(VENV)/.installed-base: $(BIN)/python pyproject.toml constraints.txt
+	$(PIP) -e .
+	touch $@
+
 $(VENV)/.installed: $(BIN)/python pyproject.toml constraints.txt
 	$(PIP) -e '.[dev]'
 	touch $@
@@ -23,8 +28,8 @@ $(VENV)/.installed-train: $(VENV)/.installed
 
 venv: $(VENV)/.installed
 
-# the README's commands include training (python train.py): demo installs the train extra too
-demo: $(VENV)/.installed-train
+# the demo drives the navigator and the maneuvers: no learned policy, no torch
+demo: $(VENV)/.installed-base
 	$(BIN)/skidsteer demo --out $(OUT)
 
 lint: venv

@@ -182,3 +182,29 @@ def test_new_commands_and_shared_options_refuse_bad_values(tmp_path, capsys, arg
     err = capsys.readouterr().err
     assert fragment in err and "Traceback" not in err
     assert not (tmp_path / "x").exists()
+
+
+def test_the_demo_needs_no_extra_and_make_demo_installs_none():
+    """``make demo`` installs the package alone; the demo's code imports with every extra
+    (torch, stable-baselines3, Ray, tensorboard, video, rerun) unimportable."""
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    make = (root / "Makefile").read_text()
+    prerequisite = re.search(r"^demo: (\S+)", make, flags=re.M).group(1)
+    recipe = re.search(rf"^{re.escape(prerequisite)}:.*\n((?:\t.*\n)+)", make, flags=re.M)
+    assert "-e ." in recipe.group(1) and "[" not in recipe.group(1)
+    code = (
+        "import sys\n"
+        "for m in ('torch', 'stable_baselines3', 'ray', 'tensorboard', 'moviepy', "
+        "'imageio_ffmpeg', 'rerun'): sys.modules[m] = None\n"
+        "import skidsteer_env.cli, skidsteer_env.cli.demo, skidsteer_env.sim\n"
+        "import skidsteer_env.scenarios.course_run, skidsteer_env.scenarios.plots\n"
+        "from skidsteer_env.scenarios import SCENARIOS\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code],
+                         capture_output=True, text=True, cwd=root, timeout=120)  # fmt: skip
+    assert out.returncode == 0, out.stderr

@@ -354,7 +354,8 @@ def _run_plot(soil_map):
         from matplotlib.patches import Patch
 
         colors, names = _soil_colors(soil_map, sig["x_m"], sig["y_m"])
-        lo = float(np.min(sig["z_m"]))
+        z = np.asarray(sig["z_m"], dtype=float)
+        lo = float(np.nanmin(z)) - 0.06 * (float(np.nanmax(z) - np.nanmin(z)) or 1.0)  # under
         ax.scatter(sig["time_s"], np.full(len(colors), lo), c=colors, marker="s", s=12)
         under = sorted(set(soil_map.dominant(sig["x_m"], sig["y_m"]).tolist()))
         keys = [Patch(color=_soil_colors_of([names[i]])[0], label=f"soil: {names[i]}")
