@@ -27,10 +27,15 @@ def figure(value: Any) -> str:
 
 
 def label_and_unit(key: str) -> tuple[str, str]:
-    """A summary key's words and unit: ``mean_speed_m_s`` -> ("mean speed", "m/s")."""
+    """A summary key's words and unit: ``mean_speed_m_s`` -> ("mean speed", "m/s"),
+    ``engine_power_kw_maneuver`` -> ("engine power maneuver", "kW")."""
     for suffix, unit in UNITS:
         if key.endswith(suffix) and len(key) > len(suffix):
             return key[: -len(suffix)].replace("_", " "), unit
+    for suffix, unit in UNITS:  # a unit inside the key: ``engine_power_kw_maneuver``
+        head, sep, tail = key.partition(suffix + "_")
+        if sep and head:
+            return f"{head} {tail}".replace("_", " "), unit
     return key.replace("_", " "), ""
 
 

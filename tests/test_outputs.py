@@ -27,6 +27,7 @@ def test_units_come_from_the_key_longest_suffix_first():
     assert label_and_unit("peak_power_kw") == ("peak power", "kW")
     assert label_and_unit("mass_kg") == ("mass", "kg")
     assert label_and_unit("completed") == ("completed", "")
+    assert label_and_unit("engine_power_kw_maneuver") == ("engine power maneuver", "kW")
 
 
 def test_an_error_sets_the_digits_of_its_value():
@@ -37,10 +38,11 @@ def test_an_error_sets_the_digits_of_its_value():
 
 def test_a_scenario_summary_has_units_and_no_repeated_duration():
     lines = scenario_lines({"scenario": "settle", "time_s": 1.5, "duration_s": 1.5,
-                            "max_roll_deg": 2.86007, "peak_power_kw": 188.97})  # fmt: skip
+                            "max_roll_deg": 2.86007, "peak_power_kw": 188.97,
+                            "wheels_lifted": []})  # fmt: skip
     assert [line.split() for line in lines] == [
         ["scenario", "settle"], ["time", "1.50", "s"], ["max", "roll", "2.86", "deg"],
-        ["peak", "power", "189", "kW"]]  # fmt: skip
+        ["peak", "power", "189", "kW"], ["wheels", "lifted", "none"]]  # fmt: skip
 
 
 def test_discover_names_the_effect_with_units_and_the_gap_in_per_cent():

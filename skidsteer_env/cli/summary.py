@@ -63,7 +63,8 @@ def scenario_lines(summary: dict[str, Any]) -> list[str]:
         if isinstance(value, dict):
             text = json.dumps(_rounded(value))[:110]
         elif isinstance(value, list):
-            text = f"[{len(value)} values]"
+            text = ", ".join(map(str, value)) if len(value) <= 6 else f"[{len(value)} values]"
+            text = text or "none"
         else:
             text = f"{figure(value)} {unit}".rstrip()
         lines.append(_row(label, text))
