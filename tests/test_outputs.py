@@ -61,6 +61,7 @@ def test_discover_names_the_effect_with_units_and_the_gap_in_per_cent():
     assert lines[2] == "  gap train: 2.23 -> 0.000 (-100%), noise floor 1.00"
     assert gap_text(2.0, 1.0) == "2.00 -> 1.00 (-50%)"
     assert sizes_text({"effects.lateral_scrub.factor": 0.94}) == "factor 0.940"
+    assert sizes_text({"chassis.mass": 8000.0}) == "mass 8000 kg"  # the unit from the schema
 
 
 def test_a_self_test_trial_line_holds_the_hidden_and_the_fitted_sizes():

@@ -155,9 +155,17 @@ def sizes_text(params: dict[str, float]) -> str:
     """Effect sizes for reading: ``{'effects.payload.mass_kg': 1500.00001}`` -> "mass 1500 kg"."""
     parts = []
     for key, value in params.items():
-        label, unit = label_and_unit(key.split(".")[-1])
-        parts.append(f"{label} {figure(float(value))} {unit}".rstrip())
+        label = label_and_unit(key.split(".")[-1])[0]
+        parts.append(f"{label} {figure(float(value))} {unit_text(key)}".rstrip())
     return ", ".join(parts)
+
+
+def unit_text(key: str) -> str:
+    """A parameter's unit from its name or the vehicle schema ('' when it has none)."""
+    from skidsteer_env.study.metrics import unit_of
+
+    unit = unit_of(key)
+    return "" if unit in ("-", "") else unit
 
 
 def gap_text(before: float, after: float) -> str:
@@ -247,11 +255,11 @@ def _print_calibration(result, out: Path) -> None:
     """The fitted values with their units, errors and intervals, the per-test fits and their
     agreement, chi2 and gap before -> after with the change in per cent."""
     for key, value in result.parameters.items():
-        unit = label_and_unit(key.split(".")[-1])[1]
+        unit = unit_text(key)
         err = result.stderr[key]
         lo, hi = result.interval[key]
         print(f"  {key:40s} {with_error(value, err)} {unit}  95%: "
-              f"{figure(float(lo))} to {figure(float(hi))} {unit}")  # fmt: skip
+              f"{figure(float(lo))} to {figure(float(hi))} {unit}".rstrip())  # fmt: skip
         for name, t in result.per_test.get(key, {}).items():
             print(f"    {name} alone: {with_error(t['value'], t['stderr'])} {unit}")
         if key in result.consistency:
