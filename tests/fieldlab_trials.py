@@ -5,9 +5,9 @@ has one: :data:`FIELD_OF`) is added to the training tests and discover runs agai
 (``after_separating``): the separating maneuver is checked by running it.
 
 Run from the worktree: ``PYTHONPATH=$PWD:tests python tests/fieldlab_trials.py OUT [JOBS]
-[LABELS]`` (LABELS: a comma-separated subset of the trials' labels); the field tests are kept
-in OUT and made again only when their arguments change. Not a test (it takes tens of minutes);
-its figures go in the report.
+[LABELS]`` (LABELS: a comma-separated subset of the trials' labels, run in that order); the
+field tests are kept in OUT and made again only when their arguments change. Not a test (it
+takes tens of minutes); its figures go in the report.
 """
 
 from __future__ import annotations
@@ -93,11 +93,13 @@ def field_test(folder: Path, maneuver: str, hidden: dict, seed: int, terrain: st
     return load_test(folder)
 
 
-def run(out: Path, jobs: int, only: set[str] | None = None) -> None:
+def run(out: Path, jobs: int, only: list[str] | None = None) -> None:
+    """The trials (those labelled ``only``, in its order) into ``out``/trials.jsonl."""
     out.mkdir(parents=True, exist_ok=True)
-    for k, (label, hidden, train_m, hold_m, terrain) in enumerate(TRIALS):
-        if only and label not in only:
-            continue
+    index = {t[0]: k for k, t in enumerate(TRIALS)}
+    for label in only or [t[0] for t in TRIALS]:
+        k = index[label]
+        _, hidden, train_m, hold_m, terrain = TRIALS[k]
         seed = 100 + 10 * k
         train = [field_test(out / f"{k}-train-{m}", m, hidden, seed + i, terrain)
                  for i, m in enumerate(train_m)]  # fmt: skip
@@ -137,4 +139,4 @@ def run(out: Path, jobs: int, only: set[str] | None = None) -> None:
 
 if __name__ == "__main__":
     run(Path(sys.argv[1]), int(sys.argv[2]) if len(sys.argv) > 2 else 2,
-        set(sys.argv[3].split(",")) if len(sys.argv) > 3 else None)  # fmt: skip
+        sys.argv[3].split(",") if len(sys.argv) > 3 else None)  # fmt: skip

@@ -242,3 +242,34 @@ def test_a_target_off_by_four_sigma_is_a_lack_of_fit_one_off_by_two_is_not():
     for z, misses in ((4.0, True), (2.0, False)):
         ev = Evidence([(slice(0, 1), False)], np.array([z]))
         assert ev.lack_of_fit(np.array([z])) is misses
+
+
+class FormModel(LinearModel):
+    """An effect of one amount ``size`` in two forms mixed by ``share`` (a form parameter):
+    residual = size ((1 - share) flexing + share travel) - data."""
+
+    def residuals(self, changes: list[dict[str, float]]) -> list[np.ndarray]:
+        self.evaluations += len(changes)
+        out = []
+        for c in changes:
+            size, share = c.get("effects.rr.size", 0.0), c.get("effects.rr.share", 0.0)
+            mix = (1.0 - share) * self.signals["flexing"] + share * self.signals["travel"]
+            out.append(size * mix - self.data)
+        return out
+
+
+def test_a_form_fitted_to_the_end_of_its_range_is_named_and_tested_by_its_amount_alone():
+    """Data all of the second form (share 1, the end of the form's range): a form is no size
+    the data ask more of, so the effect is named there; its Wald test counts the amount."""
+    signals = {"flexing": 3.0 * np.cos(3.0 * T), "travel": 3.0 * np.sin(2.0 * T)}
+    model = FormModel(signals, _data(1.0 * signals["travel"], 16))
+    params = [Parameter("effects.rr.size", 0.0, 2.0), Parameter("effects.rr.share", 0.0, 1.0)]
+    cand = Candidate("rr", params, np.array([0.0, 0.0]), np.array([False, True]))
+    judgement, *_ = _search(model, None, [cand], 12, None)
+    assert cand.u[1] > 0.95 and at_bound(cand) == []
+    assert [c.effect for c in judgement.confusion_set] == ["rr"]
+    size = cand.size["effects.rr.size"]
+    assert size == pytest.approx(1.0, abs=0.1)
+    as_sizes = Candidate("rr", params, np.array([0.0, 0.0]))
+    as_sizes.u, as_sizes.jac = cand.u, cand.jac
+    assert at_bound(as_sizes) == ["share"]  # counted as a size, its end would stop the name

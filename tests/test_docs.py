@@ -52,3 +52,26 @@ def test_every_command_and_flag_the_docs_show_exists(cmd, capsys):
     text = _help(cmd, capsys)
     missing = sorted(f for f in SHOWN[cmd] if not re.search(rf"{f}\b", text))
     assert not missing, f"skidsteer {cmd}: the docs show {missing}, its --help has none of them"
+
+
+def _effect_row(effect_id: str, entry: dict) -> str:
+    """The docs/MODEL.md table row of an effect as :func:`~skidsteer_env.effects.describe`
+    gives it."""
+    params = "; ".join(
+        f"{name} ({p['unit']}, {p['default']:g}, [{p['bounds'][0]:g}, {p['bounds'][1]:g}])"
+        for name, p in entry["parameters"].items()
+    )
+    return f"| `{effect_id}` | {entry['description']} | {params} |"
+
+
+def test_the_effects_table_in_the_model_docs_is_the_library():
+    from skidsteer_env.effects import BUILTIN, describe
+
+    text = (ROOT / "docs" / "MODEL.md").read_text()
+    shown = {line.split("`")[1]: line for line in text.splitlines()
+             if re.match(r"\| `[a-z_]+` \|", line)}  # fmt: skip
+    # (another test's plugin effect may be registered in this process too)
+    described = {k: v for k, v in describe().items() if k in BUILTIN}
+    assert set(shown) == set(described)
+    for effect_id, entry in described.items():
+        assert shown[effect_id] == _effect_row(effect_id, entry), effect_id

@@ -48,12 +48,42 @@ def _expected_coast(sim: Simulator, v: float, extra_rr=0.0, extra_cda=0.0, hub_n
     return resist / (m + sim.wheel_spin_inertia / r**2)
 
 
-def test_extra_rolling_resistance_decelerates_a_coasting_vehicle_by_c_g():
+@pytest.mark.parametrize("travel_share", [0.0, 1.0])
+def test_extra_rolling_resistance_decelerates_a_coasting_vehicle_by_c_g(travel_share):
+    """In free rolling the flexing moment and the force through the axle are one resistance."""
     c = 0.03
-    decel, v, sim = _coast_down({"effects.rolling_resistance.coefficient": c})
+    key = "effects.rolling_resistance"
+    decel, v, sim = _coast_down({f"{key}.coefficient": c, f"{key}.travel_share": travel_share})
     assert decel == pytest.approx(_expected_coast(sim, v, extra_rr=c), rel=0.03)
     base, _, _ = _coast_down(None)
     assert decel - base > 0.9 * c * G * 9000 / 9450  # most of c g (wheel inertia takes a share)
+
+
+def _skid_turn_yaw_rate(overrides: dict | None) -> tuple[float, float]:
+    """Mean yaw rate (rad/s) of a speed-controlled turn on the spot (sides at +-4 rad/s) over
+    its last 2 s, and the energy balance's error (%)."""
+    with Simulator("prototype", overrides=overrides) as sim:
+        sim.reset()
+        sim.settle()
+        turn = DriveCommand.speeds(4.0, -4.0)
+        sim.run(1.5, turn)
+        yaw = []
+        for _ in range(50):
+            sim.step(turn, n=10)
+            yaw.append(sim.state.omega_body[2])
+        return float(np.mean(yaw)), sim.energy()["balance_error_pct"]
+
+
+def test_rolling_resistance_as_a_moment_resists_the_spin_and_through_the_axle_the_travel():
+    """Sliding tires under speed control: the flexing moment is met by the motors at the same
+    motion; the force through the axle slows the turn itself (effects.rolling_resistance)."""
+    base, _ = _skid_turn_yaw_rate(None)
+    key = "effects.rolling_resistance"
+    moment, err_m = _skid_turn_yaw_rate({f"{key}.coefficient": 0.05})
+    travel, err_t = _skid_turn_yaw_rate({f"{key}.coefficient": 0.05, f"{key}.travel_share": 1})
+    assert moment == pytest.approx(base, rel=0.01)
+    assert abs(travel) < 0.95 * abs(base)
+    assert abs(err_m) < 0.2 and abs(err_t) < 0.2
 
 
 def test_extra_drag_area_decelerates_as_half_rho_cda_v_squared():
@@ -314,6 +344,7 @@ def test_aged_battery_voltage_drop_scales_with_its_factor(prototype):
 
 ALL_ON = {
     "effects.rolling_resistance.coefficient": 0.02,
+    "effects.rolling_resistance.travel_share": 0.5,
     "effects.aero_drag.cd_a": 2.0,
     "effects.drive_friction.coulomb_nm": 60.0,
     "effects.drive_friction.viscous_nm_s": 5.0,

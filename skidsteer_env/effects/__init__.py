@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import pkgutil
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,11 +33,8 @@ from skidsteer_env.elements.base import ForceElement
 if TYPE_CHECKING:
     from skidsteer_env.config.vehicle import VehicleConfig
 
-BUILTIN = (
-    "rolling_resistance", "aero_drag", "drive_friction", "drive_efficiency", "lateral_scrub",
-    "payload", "wheel_radius", "soil_strength", "chassis_torsion", "suspension_friction",
-    "torque_lag", "battery_resistance",
-)  # fmt: skip
+# every module of this package is one built-in effect (module docstring)
+BUILTIN = tuple(sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.ispkg))
 EFFECTS: dict[str, type[Effect]] = {}
 
 
@@ -44,13 +42,17 @@ EFFECTS: dict[str, type[Effect]] = {}
 class Size:
     """A parameter by which ``skidsteer discover`` sizes an effect: ``null`` is its value with
     the effect absent (0 N of friction, a factor of 1, a rigid chassis), and the fit runs from
-    there towards ``lo`` or ``hi`` (geometrically with ``log``, for quantities over decades)."""
+    there towards ``lo`` or ``hi`` (geometrically with ``log``, for quantities over decades).
+    A ``form`` parameter says how the effect acts, not how much (a share between two physical
+    forms): its whole range is physical, so a fit at an end of it is no misfit, and the effect
+    is absent at the null of its other sizes whatever its form."""
 
     param: str
     null: float
     lo: float
     hi: float
     log: bool = False
+    form: bool = False
 
 
 def param(default: float, lo: float, hi: float, unit: str, description: str) -> Any:

@@ -15,7 +15,12 @@ Given measured tests (training, and optionally holdout) and a library of candida
    predicts; the steps are also a coarse grid whose best point counts as much. The grid is there
    because a multibody model with slip, sinkage and contact is not smooth in its parameters: a
    wheel that starts to slide, or a spin that falls into an orbit, turns a linear effect into a
-   jump, and a secant alone then misjudges it.
+   jump, and a secant alone then misjudges it. A **form** parameter (``Size.form``: how an
+   effect acts, not how much: rolling resistance as the tire's flexing moment or a force
+   through the axle) changes nothing at its effect's null, so the amounts are stepped from
+   each end of the form's range as well, and the linearised size holds the form where the
+   grid did best. A form at an end of its range is no misfit (step 5 (e)), and the Wald test
+   (step 5 (c)) is of the amounts alone.
 3. **Refine** the most promising candidates (the best three by the lower of grid and
    linearised deviance, step 4, and any within 6 or a factor 2 of the best: it could join a
    confusion set)
@@ -151,6 +156,7 @@ class Candidate:
     effect: str
     params: list[Parameter]
     u_null: np.ndarray
+    forms: np.ndarray | None = None  # per parameter, whether it is a form (effects.Size)
     signature: np.ndarray | None = None  # linearised residual sensitivities (n, k)
     u_linear: np.ndarray | None = None
     predicted: float = math.inf  # deviance the linearised fit predicts
@@ -173,6 +179,11 @@ class Candidate:
     terms: np.ndarray | None = None
     status: str = "not refined"  # named, confused, rejected, weak, not refined
     reason: str = ""
+
+    @property
+    def amounts(self) -> np.ndarray:
+        """Per parameter, whether it says how much of the effect there is (not a form)."""
+        return np.ones(len(self.params), bool) if self.forms is None else ~self.forms
 
     @property
     def size(self) -> dict[str, float]:
@@ -218,7 +229,8 @@ def candidates_of(effect_ids: Iterable[str] | None) -> list[Candidate]:
             p = Parameter(f"effects.{effect_id}.{s.param}", s.lo, s.hi, s.log)
             params.append(p)
             u_null.append(p.unit(s.null))
-        out.append(Candidate(effect_id, params, np.array(u_null)))
+        forms = np.array([s.form for s in cls.sizes], dtype=bool)
+        out.append(Candidate(effect_id, params, np.array(u_null), forms))
     return out
 
 
@@ -312,46 +324,79 @@ def _sizes(params: Mapping[str, float]) -> str:
     return ", ".join(f"{k.split('.')[-1]} {v:.4g}" for k, v in params.items())
 
 
+def _form_starts(c: Candidate) -> list[np.ndarray]:
+    """The points the screen steps the amounts from: the null, and for each form parameter
+    each end of its range as well (at the null of its amounts a form changes nothing, so a
+    screen from the null form alone cannot see an effect of another form)."""
+    starts = [c.u_null.copy()]
+    for j in np.flatnonzero(~c.amounts):
+        for u in list(starts):
+            for end in (0.0, 1.0):
+                if abs(end - u[j]) >= AT_BOUND:
+                    other = u.copy()
+                    other[j] = end
+                    starts.append(other)
+    return starts
+
+
+def _screen_points(cands: list[Candidate]) -> tuple[list[dict[str, float]], list[tuple]]:
+    """The screen's grid: per candidate and form start, each amount a step of each of
+    :data:`SCREEN_STEPS` towards its bounds (module docstring, step 2)."""
+    points, owners = [], []
+    for c in cands:
+        for a, base in enumerate(_form_starts(c)):
+            for j in np.flatnonzero(c.amounts):
+                u0 = base[j]
+                for sign in (+1, -1) if 0.0 < u0 < 1.0 else ((+1,) if u0 <= 0.0 else (-1,)):
+                    for step in SCREEN_STEPS:
+                        u = base.copy()
+                        u[j] = min(max(u0 + sign * step, 0.0), 1.0)
+                        if u[j] != u0:
+                            points.append(changes_of(c.params, u))
+                            owners.append((c, a, j, u, step))
+    return points, owners
+
+
 def _screen(model: ResidualModel, cands: list[Candidate], r0: np.ndarray, ev: Evidence) -> None:
     """Sensitivities, linearised sizes and a coarse grid of every candidate (module docstring,
     step 2), scored by the deviance of ``ev``; the linearised size is the least squares
-    weighted as the deviance counts each entry near the model as it is."""
-    points, owners = [], []
-    for c in cands:
-        for j, u0 in enumerate(c.u_null):
-            for sign in (+1, -1) if 0.0 < u0 < 1.0 else ((+1,) if u0 <= 0.0 else (-1,)):
-                for step in SCREEN_STEPS:
-                    u = c.u_null.copy()
-                    u[j] = min(max(u0 + sign * step, 0.0), 1.0)
-                    if u[j] != u0:
-                        points.append(changes_of(c.params, u))
-                        owners.append((c, j, u, step))
+    weighted as the deviance counts each entry near the model as it is, its amounts stepped
+    from the form start whose grid point did best (its forms held there)."""
+    points, owners = _screen_points(cands)
     results = model.residuals(points)
-    secants: dict[tuple[int, int], list[tuple[float, np.ndarray]]] = {}
+    secants: dict[tuple[int, int, int], list[tuple[float, np.ndarray]]] = {}
+    best_start: dict[int, tuple[float, int]] = {}
     w = model.noise_factors
-    for (c, j, u, step), r in zip(owners, results, strict=True):
+    for (c, a, j, u, step), r in zip(owners, results, strict=True):
         dev = ev.deviance(r * w)
         if dev < c.screened:
             c.screened, c.u_grid, c.r_grid = dev, u, r
+        if dev < best_start.get(id(c), (math.inf, 0))[0]:
+            best_start[id(c)] = (dev, a)
         if step == SCREEN_STEPS[0]:
-            secants.setdefault((id(c), j), []).append((u[j] - c.u_null[j], r))
+            secants.setdefault((id(c), a, j), []).append((u[j] - c.u_null[j], r))
     w0 = w * np.sqrt(ev.weights(r0 * w))
     for c in cands:
-        cols = []
-        for j in range(len(c.params)):
-            pts = secants[(id(c), j)]
+        a = best_start.get(id(c), (math.inf, 0))[1]
+        base = _form_starts(c)[a]
+        amounts = np.flatnonzero(c.amounts)
+        cols = [np.zeros(len(r0)) for _ in c.params]
+        for j in amounts:
+            pts = secants[(id(c), a, j)]
             if len(pts) == 2:  # central secant
                 (d1, r1), (d2, r2) = pts
-                cols.append((r1 - r2) / (d1 - d2))
+                cols[j] = (r1 - r2) / (d1 - d2)
             else:
                 d1, r1 = pts[0]
-                cols.append((r1 - r0) / d1)
+                cols[j] = (r1 - r0) / d1
         c.signature = np.column_stack(cols)
-        lower, upper = -c.u_null, 1.0 - c.u_null
-        lin = lsq_linear(ev.centre(c.signature) * w0[:, None], -ev.centre(r0) * w0,
+        sig = c.signature[:, amounts]
+        lower, upper = -base[amounts], 1.0 - base[amounts]
+        lin = lsq_linear(ev.centre(sig) * w0[:, None], -ev.centre(r0) * w0,
                          bounds=(lower - 1e-12, upper + 1e-12))  # fmt: skip
-        c.u_linear = np.clip(c.u_null + lin.x, 0.0, 1.0)
-        c.r_linear = r0 + c.signature @ lin.x
+        c.u_linear = base.copy()
+        c.u_linear[amounts] = np.clip(base[amounts] + lin.x, 0.0, 1.0)
+        c.r_linear = r0 + sig @ lin.x
         c.predicted = ev.deviance(c.r_linear * w)
 
 
@@ -550,15 +595,20 @@ def _wald(c: Candidate, weights: np.ndarray | None,
     """Wald statistic of the candidate's change from its null and the standard errors of its
     units: information J^T diag(weights) J, the weights those of :meth:`Evidence.weights` at
     the fit (each channel's residual variance and effective samples), J with the pose offsets
-    profiled out (``centre``, :meth:`Evidence.centre`)."""
+    profiled out (``centre``, :meth:`Evidence.centre`). The statistic is of the amounts alone,
+    the forms profiled out (their covariance block's Schur complement): under the null a form
+    has no value to test against."""
     k = len(c.params)
     if c.jac is None or c.u is None or weights is None:
         return 0.0, np.full(k, math.inf)
     jac = centre(c.jac)
     info = jac.T @ (jac * weights[:, None])
-    d = c.u - c.u_null
     cov = np.linalg.pinv(info)
-    return float(d @ info @ d), np.sqrt(np.maximum(np.diag(cov), 0.0))
+    a = c.amounts
+    d = (c.u - c.u_null)[a]
+    kept = info if a.all() else np.linalg.pinv(cov[np.ix_(a, a)])
+    wald = float(d @ kept @ d)
+    return wald, np.sqrt(np.maximum(np.diag(cov), 0.0))
 
 
 def _predicted_change(c: Candidate, w: np.ndarray,
@@ -595,7 +645,9 @@ def at_bound(c: Candidate) -> list[str]:
     if c.u is None:
         return []
     out = []
-    for p, u, u0 in zip(c.params, c.u, c.u_null, strict=True):
+    for p, u, u0, amount in zip(c.params, c.u, c.u_null, c.amounts, strict=True):
+        if not amount:
+            continue
         for end in (0.0, 1.0):
             if abs(u - end) < AT_BOUND and abs(u0 - end) >= AT_BOUND:
                 out.append(p.key.split(".")[-1])
@@ -645,7 +697,7 @@ def judge(cands: Sequence[Candidate], none_bic: float, w: np.ndarray,
     eligible, rejected = [], {}
     for c in (c for c in cands if c.refined):
         evidence = none_bic - c.bic
-        threshold = float(chi2_dist.ppf(SIZE_CONFIDENCE, len(c.params)))
+        threshold = float(chi2_dist.ppf(SIZE_CONFIDENCE, int(c.amounts.sum())))
         gain = c.holdout_gain or 0.0
         if evidence <= NAME_EVIDENCE:
             c.status, c.reason = "weak", f"BIC only {evidence:.3g} below none"
