@@ -44,6 +44,10 @@ TRIALS = (
      ("steady_circle",), "asphalt"),
     ("scrub 0.18", {"lateral_scrub": 0.18}, ("skid_turn", "steady_circle"), ("weave",),
      "asphalt"),
+    # one steady circle and no holdout: a load, a spin and a torque dependence look alike, so
+    # discover's separating maneuver is what tells them apart (run in the field, added, again)
+    ("rolling 0.025 one circle", {"rolling_resistance": 0.025}, ("steady_circle",), (),
+     "asphalt"),
 )  # fmt: skip
 
 

@@ -126,7 +126,8 @@ def _compare(args: argparse.Namespace) -> int:
 def _discover(args: argparse.Namespace) -> int:
     if args.self_test:
         return _self_test(args)
-    from skidsteer_env.measured.discover import candidates_of, discover
+    from skidsteer_env.measured.candidates import candidates_of
+    from skidsteer_env.measured.discover import discover
     from skidsteer_env.measured.spec import load_test
     from skidsteer_env.measured.writing import write_discovery
 

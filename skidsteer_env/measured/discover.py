@@ -97,20 +97,26 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import lsq_linear
-from scipy.stats import chi2 as chi2_dist
 
 from skidsteer_env.config import VehicleConfig, with_overrides
-from skidsteer_env.effects import Effect, library
-from skidsteer_env.errors import ConfigError
-from skidsteer_env.measured.calibrate import (
-    Parameter,
-    ResidualModel,
-    base_vehicle,
-    changes_of,
-    fit,
-)
+from skidsteer_env.measured.calibrate import ResidualModel, base_vehicle, changes_of, fit
+from skidsteer_env.measured.candidates import Candidate, candidates_of, promise
 from skidsteer_env.measured.compare import Comparison, compare
-from skidsteer_env.measured.noise import effective_samples
+from skidsteer_env.measured.evidence import (
+    SIZE_CONFIDENCE,
+    Centre,
+    Evidence,
+    evidence_of,
+)
+from skidsteer_env.measured.judgement import (
+    AT_BOUND,
+    CONFUSION_MARGIN,
+    HOLDOUT_EVIDENCE,
+    NAME_EVIDENCE,
+    VUONG_Z,
+    Judgement,
+    judge,
+)
 from skidsteer_env.measured.replay import replay, vehicle_for
 from skidsteer_env.measured.spec import MeasuredTest
 
@@ -123,20 +129,6 @@ REFINE_WITHIN = 6.0  # also refine candidates whose promise is within this of th
 # more than 6, and the refinement is where it is judged
 REFINE_FACTOR = 2.0
 REFINE_XTOL = 1e-4  # sizes to 1e-4 of their range: enough to name and add an effect
-NAME_EVIDENCE = 10.0  # BIC below "none" by more than this ("very strong", Kass-Raftery)
-CONFUSION_MARGIN = 6.0  # scores within this of the best: "strong" evidence not reached
-HOLDOUT_EVIDENCE = 6.0  # holdout gain (2 ln of the likelihood ratio) to confirm a name
-SIZE_CONFIDENCE = 0.9973  # Wald test of the size against the null: three sigma
-# Vuong's test of two fits against each other over the segments: the better one stands apart
-# only beyond this normal quantile (two-sided 5%, Vuong, Econometrica 57 (1989) 307)
-VUONG_Z = 1.96
-AT_BOUND = 1e-3  # a size within this of the end of its range (in units of it) is at its bound
-# a residual within this many standard errors of its noise in every channel has nothing left to
-# explain (:meth:`Evidence.lack_of_fit`; three sigma, as :mod:`.compare` flags a channel)
-LACK_OF_FIT_SE = 3.0
-# channels whose constant offset is the start pose's, profiled out (:class:`Evidence`)
-POSE_CHANNELS = frozenset({"x_m", "y_m", "yaw_deg"})
-VISIBLE_SIGMA = 1.0  # a named effect changes some channel by at least its noise (RMS)
 MANEUVERS: tuple[tuple[str, str | None, dict[str, Any]], ...] = (
     ("accel", None, {"speed": 12.0, "duration": 20.0}),
     ("brake", None, {"speed": 12.0}),
@@ -147,91 +139,6 @@ MANEUVERS: tuple[tuple[str, str | None, dict[str, Any]], ...] = (
     ("lane-change", None, {"speed": 15.0}),
 )  # fmt: skip
 Progress = Callable[[str], None]
-
-
-@dataclass
-class Candidate:
-    """One effect of the library as a candidate: its size parameters and what it gave."""
-
-    effect: str
-    params: list[Parameter]
-    u_null: np.ndarray
-    forms: np.ndarray | None = None  # per parameter, whether it is a form (effects.Size)
-    signature: np.ndarray | None = None  # linearised residual sensitivities (n, k)
-    u_linear: np.ndarray | None = None
-    predicted: float = math.inf  # deviance the linearised fit predicts
-    screened: float = math.inf  # the lowest deviance the screening grid met
-    u_grid: np.ndarray | None = None  # where, and its residual
-    r_grid: np.ndarray | None = None
-    u: np.ndarray | None = None  # refined fit
-    residual: np.ndarray | None = None
-    jac: np.ndarray | None = None  # d(residual in noise units)/du at the fit
-    r_linear: np.ndarray | None = None  # the residual the linearised size predicts
-    se_u: np.ndarray | None = None  # standard errors of the units at the fit
-    refined: bool = False
-    chi2: float = math.inf
-    bic: float = math.inf
-    wald: float = 0.0  # Wald statistic of the size against the null
-    holdout_gain: float | None = None
-    holdout_sees: bool = True  # whether its predicted change on the holdout is visible at all
-    visible: float = math.inf  # its largest change on a training channel, RMS in noise sigmas
-    # its deviance per residual entry, training then holdout (profiled scales): Vuong's terms
-    terms: np.ndarray | None = None
-    status: str = "not refined"  # named, confused, rejected, weak, not refined
-    reason: str = ""
-
-    @property
-    def amounts(self) -> np.ndarray:
-        """Per parameter, whether it says how much of the effect there is (not a form)."""
-        return np.ones(len(self.params), bool) if self.forms is None else ~self.forms
-
-    @property
-    def size(self) -> dict[str, float]:
-        u = self.u if self.u is not None else self.u_linear
-        return {} if u is None else changes_of(self.params, u)
-
-    @property
-    def score(self) -> float:
-        """BIC less the holdout gain: the rank of a candidate (lower is better)."""
-        return self.bic - (self.holdout_gain or 0.0)
-
-    def row(self, gap: float | None, stderr: dict[str, float], selected: bool) -> dict[str, Any]:
-        return {
-            "effect": self.effect,
-            "parameters": self.size,
-            "stderr": {k: (v if math.isfinite(v) else None) for k, v in stderr.items()},
-            "score": self.bic if math.isfinite(self.bic) else None,
-            "wald": self.wald,
-            "holdout_gain": self.holdout_gain,
-            "refined": self.refined,
-            "status": self.status,
-            "reason": self.reason,
-            "train_gap_after": gap,
-            "selected": selected,
-        }
-
-
-def candidates_of(effect_ids: Iterable[str] | None) -> list[Candidate]:
-    """The candidates: every effect of the library that declares its sizes (or those named)."""
-    effects = library()
-    ids = list(effect_ids) if effect_ids is not None else sorted(effects)
-    out = []
-    for effect_id in ids:
-        cls: type[Effect] | None = effects.get(effect_id)
-        if cls is None:
-            raise ConfigError("--effects", effect_id, "unknown effect", ", ".join(sorted(effects)))
-        if not cls.sizes:
-            if effect_ids is not None:
-                raise ConfigError("--effects", effect_id, "declares nothing to size", "")
-            continue
-        params, u_null = [], []
-        for s in cls.sizes:
-            p = Parameter(f"effects.{effect_id}.{s.param}", s.lo, s.hi, s.log)
-            params.append(p)
-            u_null.append(p.unit(s.null))
-        forms = np.array([s.form for s in cls.sizes], dtype=bool)
-        out.append(Candidate(effect_id, params, np.array(u_null), forms))
-    return out
 
 
 @dataclass
@@ -400,141 +307,6 @@ def _screen(model: ResidualModel, cands: list[Candidate], r0: np.ndarray, ev: Ev
         c.predicted = ev.deviance(c.r_linear * w)
 
 
-class Evidence:
-    """The BIC's counting of a residual vector (noise units), per segment: a channel of a test,
-    or a test's targets (module docstring, step 4). Each segment's variance is the noise's
-    times a scale phi >= 1 estimated from the residual (profile likelihood): -2 ln L =
-    n_eff (chi2 / (n phi) + ln phi), phi = max(chi2 / n, 1), so n_eff chi2 / n at or below the
-    noise and n_eff (1 + ln(chi2 / n)) above it. A segment whose scale cannot be estimated (a
-    single target: one number says nothing of its own spread) keeps phi = 1, its stated sigma.
-    Each segment's effective samples are those of the model's residual as it is (``r0``): an
-    effect must explain its structure; targets count one each.
-
-    A pose channel (:data:`POSE_CHANNELS`) has its constant offset profiled out (``offsets``):
-    on level ground the dynamics do not depend on where the vehicle starts or which way it
-    points, so an error of the start pose (estimated from the first samples, or a settle that
-    crept) shifts that channel by a constant the whole run; the start pose is a nuisance
-    parameter of every candidate alike, estimated with it (the initial state of a
-    prediction-error fit, Ljung, System Identification, 2nd ed. 1999, sec. 7.5), one degree
-    of freedom of the segment's. No effect can produce such an offset from the first sample
-    on; without profiling it, a clean twin 2.4 noise sigmas off in x for the whole run holds a
-    chi2 of 7 per sample that a candidate 'explains' by moving x later in the run."""
-
-    def __init__(self, segments: list[tuple[slice, bool]], r0: np.ndarray,
-                 offsets: Sequence[bool] | None = None) -> None:  # fmt: skip
-        self.segments = [s for s, _ in segments]
-        self.n = np.array([max(s.stop - s.start, 1) for s in self.segments], dtype=float)
-        self.series = np.array([series for _, series in segments], dtype=bool)
-        given = np.zeros(len(self.segments), dtype=bool) if offsets is None else offsets
-        self.offsets = np.asarray(given, dtype=bool) & self.series & (self.n >= 3)
-        self.dof = self.n - self.offsets
-        self.n_eff = np.array([effective_samples(r0[s]) if series else float(s.stop - s.start)
-                               for s, series in segments])  # fmt: skip
-        self.scaled = self.series | (self.n >= 2)
-        self.total = max(float(self.n_eff.sum()), 1.0)
-
-    def centre(self, res: np.ndarray) -> np.ndarray:
-        """``res`` (a vector, or the columns of a matrix) less each pose segment's mean."""
-        if not self.offsets.any():
-            return res
-        out = np.array(res, dtype=float, copy=True)
-        for s in (s for s, off in zip(self.segments, self.offsets, strict=True) if off):
-            out[s] -= out[s].mean(axis=0)
-        return out
-
-    def _chi2(self, res: np.ndarray) -> np.ndarray:
-        res = self.centre(res)
-        return np.array([float(res[s] @ res[s]) for s in self.segments])
-
-    def scales(self, res: np.ndarray) -> np.ndarray:
-        """Each segment's variance scale phi (module docstring, step 4)."""
-        return np.where(self.scaled, np.maximum(self._chi2(res) / self.dof, 1.0), 1.0)
-
-    def deviance(self, res: np.ndarray) -> float:
-        """-2 ln L over the segments, the scales profiled out (up to a constant)."""
-        phi = self.scales(res)
-        return float(self.n_eff @ (self._chi2(res) / (self.dof * phi) + np.log(phi)))
-
-    def terms(self, res: np.ndarray) -> np.ndarray:
-        """The deviance entry by entry (each segment's ln phi spread over its entries): they
-        sum to :meth:`deviance`."""
-        out = self.weights(res) * self.centre(res) ** 2
-        for s, v, ne in zip(self.segments, self.scales(res), self.n_eff, strict=True):
-            if s.stop > s.start:
-                out[s] += ne * math.log(v) / (s.stop - s.start)
-        return out
-
-    def bic(self, res: np.ndarray, k: int) -> float:
-        return self.deviance(res) + k * math.log(self.total)
-
-    def lack_of_fit(self, res: np.ndarray) -> bool:
-        """Whether some segment misses by more than its noise beyond chance: a time series' chi2
-        per degree of freedom above 1 by more than :data:`LACK_OF_FIT_SE` standard errors of a
-        chi-square of its effective samples, sqrt(2 / n_eff) (the lack-of-fit test of a
-        residual against a known variance; the rule of :mod:`.compare`'s ``significant``); a
-        test's targets, their chi2 (z-scores squared) above the chi-square quantile of as many
-        degrees of freedom at the same three sigma (:data:`SIZE_CONFIDENCE`)."""
-        chi2 = self._chi2(res)
-        series = chi2 / self.dof - 1.0 > LACK_OF_FIT_SE * np.sqrt(2.0 / self.n_eff)
-        targets = chi2 > chi2_dist.ppf(SIZE_CONFIDENCE, self.n)
-        return bool(np.any(np.where(self.series, series, targets)))
-
-    def largest_rms(self, change: np.ndarray) -> float:
-        """The largest RMS of a change (noise units) over the segments, pose offsets left out."""
-        change = self.centre(change)
-        return max((float(np.sqrt(np.mean(change[s] ** 2))) for s in self.segments
-                    if s.stop > s.start), default=0.0)  # fmt: skip
-
-    def weights(self, res: np.ndarray) -> np.ndarray:
-        """Per residual entry, what a unit of chi2 there is worth in the deviance near ``res``
-        (n_eff / (dof phi) of its segment)."""
-        out = np.empty(len(res))
-        for s, v, n, ne in zip(self.segments, self.scales(res), self.dof, self.n_eff,
-                               strict=True):  # fmt: skip
-            out[s] = ne / (n * v)
-        return out
-
-
-def segments_of(model: ResidualModel) -> list[tuple[slice, bool]]:
-    """The residual vector's segments, each with whether it is a time series: each test's
-    channels, then its targets as one."""
-    if hasattr(model, "segments"):
-        return [(s, True) for s in model.segments()]
-    out, k = [], 0
-    for test, layout in zip(model.tests, model.layouts, strict=True):
-        n_test = len(test.time)
-        for name in layout.channels:
-            m = int(np.isfinite(test.columns[name][:n_test]).sum())
-            out.append((slice(k, k + m), True))
-            k += m
-        if test.spec.targets:
-            out.append((slice(k, k + len(test.spec.targets)), False))
-            k += len(test.spec.targets)
-    return out
-
-
-def pose_segments(model: ResidualModel) -> list[bool]:
-    """Per segment of :func:`segments_of`, whether it is a pose channel whose offset
-    :class:`Evidence` profiles out (a stand-in model says so by ``pose_segments()``)."""
-    if hasattr(model, "pose_segments"):
-        return list(model.pose_segments())
-    if not hasattr(model, "layouts"):
-        return [False] * len(segments_of(model))
-    out = []
-    for test, layout in zip(model.tests, model.layouts, strict=True):
-        out += [name in POSE_CHANNELS for name in layout.channels]
-        if test.spec.targets:
-            out.append(False)
-    return out
-
-
-def _promise(c: Candidate) -> float:
-    """A candidate's screening result: the lower of the deviance it met on the grid and the one
-    its linearised size predicts (the model is not always smooth: a grid point can beat the
-    linearisation, and the linearisation can find a size between grid points)."""
-    return min(c.screened, c.predicted)
-
-
 class _Reweighted:
     """A residual model seen through fixed per-entry factors and with the pose offsets
     profiled out (:meth:`Evidence.centre`): its least squares, with factors from
@@ -552,11 +324,11 @@ def _refine(model: ResidualModel, ev: Evidence, cands: list[Candidate], max_eval
             worth: Callable[[Candidate], bool] = lambda c: True) -> None:  # fmt: skip
     """Fit the most promising candidates (module docstring, step 3) that are ``worth`` it, each
     by least squares weighted as the deviance counts its entries near its start."""
-    ranked = sorted(cands, key=_promise)
-    best = _promise(ranked[0]) if ranked else math.inf
+    ranked = sorted(cands, key=promise)
+    best = promise(ranked[0]) if ranked else math.inf
     chosen = [c for i, c in enumerate(ranked)
-              if (i < REFINE_BEST or _promise(c) <= best + REFINE_WITHIN
-                  or _promise(c) <= REFINE_FACTOR * best)
+              if (i < REFINE_BEST or promise(c) <= best + REFINE_WITHIN
+                  or promise(c) <= REFINE_FACTOR * best)
               and worth(c)]  # fmt: skip
     w = model.noise_factors
     for c in chosen:
@@ -587,9 +359,6 @@ def _refine(model: ResidualModel, ev: Evidence, cands: list[Candidate], max_eval
             c.u, c.residual, c.jac = c.u_grid, c.r_grid, c.signature * w[:, None]
 
 
-Centre = Callable[[np.ndarray], np.ndarray]  # the pose offsets' profiling (Evidence.centre)
-
-
 def _wald(c: Candidate, weights: np.ndarray | None,
           centre: Centre = np.asarray) -> tuple[float, np.ndarray]:  # fmt: skip
     """Wald statistic of the candidate's change from its null and the standard errors of its
@@ -609,138 +378,6 @@ def _wald(c: Candidate, weights: np.ndarray | None,
     kept = info if a.all() else np.linalg.pinv(cov[np.ix_(a, a)])
     wald = float(d @ kept @ d)
     return wald, np.sqrt(np.maximum(np.diag(cov), 0.0))
-
-
-def _predicted_change(c: Candidate, w: np.ndarray,
-                      centre: Centre = np.asarray) -> np.ndarray | None:  # fmt: skip
-    """The residual change the linearised candidate predicts at its fitted size, noise units,
-    pose offsets profiled out (``centre``)."""
-    if c.signature is None or c.u is None:
-        return None
-    change = centre((c.signature @ (c.u - c.u_null)) * w)
-    return change if float(change @ change) > 0.0 else None
-
-
-def alike(a: np.ndarray | None, b: np.ndarray | None, weights: np.ndarray | float) -> bool:
-    """Whether a change ``b`` (noise units) is one that ``a``, at some size, reproduces: what is
-    left of ``b`` outside ``a``'s direction is worth less than :data:`CONFUSION_MARGIN` in the
-    deviance (a unit of chi2 at an entry worth ``weights`` there, :meth:`Evidence.weights`),
-    while ``b`` itself is worth more (a candidate fitted to nearly nothing is no look-alike).
-    A plain cosine would call two resistances collinear at 0.995 whatever the noise."""
-    if a is None or b is None or a.shape != b.shape:
-        return False
-    aa = float((a * weights) @ a)
-    if aa <= 0.0 or float((b * weights) @ b) < CONFUSION_MARGIN:
-        return False
-    rest = b - float((b * weights) @ a) / aa * a
-    return float((rest * weights) @ rest) < CONFUSION_MARGIN
-
-
-def at_bound(c: Candidate) -> list[str]:
-    """The size parameters fitted to the end of their range away from the null: no interior
-    optimum, so neither the Wald nor the likelihood-ratio asymptotics hold there (Self and
-    Liang, JASA 82 (1987) 605), and the data ask for a size the effect's physical range does
-    not allow (a drag of 20 m^2 standing in for a resistance whose form the holdout refuted,
-    a wheel radius at -0.05 m)."""
-    if c.u is None:
-        return []
-    out = []
-    for p, u, u0, amount in zip(c.params, c.u, c.u_null, c.amounts, strict=True):
-        if not amount:
-            continue
-        for end in (0.0, 1.0):
-            if abs(u - end) < AT_BOUND and abs(u0 - end) >= AT_BOUND:
-                out.append(p.key.split(".")[-1])
-    return out
-
-
-def vuong_z(a: Candidate, b: Candidate, units: Sequence[slice]) -> float:
-    """Vuong's statistic of ``a`` against ``b`` (positive: ``a`` fits better): their score
-    difference (deviance, the BIC's parameter charge, holdout gains) over the standard error of
-    the deviance difference (Vuong, Econometrica 57 (1989) 307, eq. 5.6). The entries of a
-    channel (a ``unit``) are autocorrelated: its variance is the long-run one, n^2 var(d) /
-    n_eff(d), n_eff from the lag-1 autocorrelation of the differences d
-    (:func:`.noise.effective_samples`); channels add as independent. Two fits that each miss
-    the data (any library effect does, for a field vehicle) can differ by hundreds in the
-    deviance through a slow stretch of one channel; the statistic says whether the
-    difference holds over the data or rests on a few independent pieces of it. inf without
-    the terms."""
-    if a.terms is None or b.terms is None or a.terms.shape != b.terms.shape:
-        return math.inf
-    d = b.terms - a.terms
-    var = 0.0
-    for s in units:
-        ds = d[s]
-        if len(ds) >= 2:
-            var += len(ds) ** 2 * float(np.var(ds)) / effective_samples(ds)
-    total = b.score - a.score
-    return total / math.sqrt(var) if var > 0.0 else math.copysign(math.inf, total)
-
-
-@dataclass
-class Judgement:
-    """The outcome of :func:`judge`: the confusion set (best first; one member: named), the
-    rejected candidates with the reason."""
-
-    confusion_set: list[Candidate]
-    rejected: dict[str, str]
-
-
-def judge(cands: Sequence[Candidate], none_bic: float, w: np.ndarray,
-          weights: np.ndarray | float, has_holdout: bool,
-          centre: Centre = np.asarray, units: Sequence[slice] = ()) -> Judgement:  # fmt: skip
-    """Statuses of the refined candidates and the confusion set (module docstring, steps 5 and
-    6); ``w`` the noise factors, ``weights`` the deviance's worth of a unit of chi2 per entry
-    (:meth:`Evidence.weights` of the model as it is), ``centre`` the pose offsets' profiling
-    (:meth:`Evidence.centre`), ``units`` the channels of the candidates' deviance ``terms``
-    (training, then holdout: :func:`vuong_z`)."""
-    eligible, rejected = [], {}
-    for c in (c for c in cands if c.refined):
-        evidence = none_bic - c.bic
-        threshold = float(chi2_dist.ppf(SIZE_CONFIDENCE, int(c.amounts.sum())))
-        gain = c.holdout_gain or 0.0
-        if evidence <= NAME_EVIDENCE:
-            c.status, c.reason = "weak", f"BIC only {evidence:.3g} below none"
-        elif c.visible < VISIBLE_SIGMA:
-            c.status = "weak"
-            c.reason = (f"its change is below the noise in every channel (at most "
-                        f"{c.visible:.2g} sigma RMS)")  # fmt: skip
-        elif c.wald <= threshold:
-            c.status = "weak"
-            c.reason = f"size not significantly nonzero (Wald {c.wald:.3g} <= {threshold:.3g})"
-        elif has_holdout and gain <= HOLDOUT_EVIDENCE and c.holdout_sees:
-            c.status = "rejected"
-            c.reason = (
-                f"fits the training tests (BIC {evidence:.3g} below none) but makes the "
-                f"holdout worse (gain {gain:.3g})" if gain < 0.0 else
-                f"the holdout does not confirm it (gain {gain:.3g} <= {HOLDOUT_EVIDENCE:g})"
-            )  # fmt: skip
-            rejected[c.effect] = c.reason
-        elif at_bound(c):
-            c.status = "weak"
-            c.reason = (f"{', '.join(at_bound(c))} at the end of its range: the data ask for "
-                        "more of it than the effect can be, a misfit of another kind")  # fmt: skip
-        else:
-            eligible.append(c)
-    eligible.sort(key=lambda c: c.score)
-    if not eligible:
-        return Judgement([], rejected)
-    best = eligible[0]
-    a = _predicted_change(best, w, centre)
-    group = [best]
-    for c in eligible[1:]:
-        close = c.score - best.score < CONFUSION_MARGIN or vuong_z(best, c, units) < VUONG_Z
-        separated = has_holdout and (best.holdout_gain or 0.0) - (c.holdout_gain or 0.0) >= (
-            CONFUSION_MARGIN
-        )
-        if close or (alike(a, _predicted_change(c, w, centre), weights) and not separated):
-            group.append(c)
-        else:
-            c.status, c.reason = "weak", f"score {c.score - best.score:.3g} behind {best.effect}"
-    status = "named" if len(group) == 1 else "confused"
-    for c in group:
-        c.status, c.reason = status, ""
-    return Judgement(group, rejected)
 
 
 def separating_maneuver(
@@ -843,7 +480,7 @@ def discover(
         c.row(result.gap["train"]["after"] if c is best else None,
               dict(zip((p.key for p in c.params), _stderr(c), strict=True)),
               c is best)
-        for c in sorted(cands, key=lambda c: (c.score, _promise(c)))
+        for c in sorted(cands, key=lambda c: (c.score, promise(c)))
     ]  # fmt: skip
     result.runtime_s = clock.perf_counter() - started
     return result
@@ -878,12 +515,6 @@ def _stderr(c: Candidate) -> list[float]:
     return [float(s * abs(p.slope(v))) for p, s, v in zip(c.params, se_u, u, strict=True)]
 
 
-def evidence_of(model: ResidualModel, r0: np.ndarray) -> Evidence:
-    """The deviance's counting for ``model``'s tests about its residual ``r0`` as it is (its
-    segments, their effective samples, the pose channels whose start offset is profiled out)."""
-    return Evidence(segments_of(model), r0 * model.noise_factors, pose_segments(model))
-
-
 def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candidate],
             max_evaluations: int, progress: Progress | None) -> tuple[Judgement, int]:  # fmt: skip
     """Screen, refine, score and judge the candidates (module docstring, steps 2 to 6): the
@@ -898,8 +529,8 @@ def _search(model: ResidualModel, hold: ResidualModel | None, cands: list[Candid
 
         def worth(c: Candidate) -> bool:
             """Could it be named at its screening promise, its parameters free of charge?"""
-            c.reason = f"screened: at best {none_bic - _promise(c):.3g} below none, not refined"
-            return _promise(c) < none_bic - NAME_EVIDENCE
+            c.reason = f"screened: at best {none_bic - promise(c):.3g} below none, not refined"
+            return promise(c) < none_bic - NAME_EVIDENCE
 
         _say(progress, "refine")
         _refine(model, ev, cands, max_evaluations, worth)

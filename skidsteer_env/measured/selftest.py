@@ -26,7 +26,8 @@ import numpy as np
 import yaml
 
 from skidsteer_env.config import SimConfig
-from skidsteer_env.measured.discover import candidates_of, discover
+from skidsteer_env.measured.candidates import candidates_of
+from skidsteer_env.measured.discover import discover
 from skidsteer_env.measured.separate import CHANNELS
 from skidsteer_env.measured.spec import load_test
 from skidsteer_env.measured.synthetic import degrade
