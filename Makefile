@@ -23,7 +23,7 @@ $(VENV)/.installed-train: $(VENV)/.installed
 
 venv: $(VENV)/.installed
 
-# the README's commands include training (python train.py): demo installs the train extra too
+# the README's commands include training (skidsteer train): demo installs the train extra too
 demo: $(VENV)/.installed-train
 	$(BIN)/skidsteer demo --out $(OUT)
 

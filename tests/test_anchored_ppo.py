@@ -96,7 +96,7 @@ def test_the_expert_is_queried_once_per_state_however_often_it_is_asked():
 def test_train_with_an_anchor_evaluates_and_goes_on_decaying_after_a_resume(tmp_path):
     from stable_baselines3 import PPO
 
-    import train
+    from agents import train
 
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
             "--set", "anchor.expert=navigator:slip_limit=0.5", "--set", "anchor.decay=0.5",

@@ -56,7 +56,7 @@ REPLAY = textwrap.dedent(
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory) -> Path:
-    import train
+    from agents import train
 
     out = tmp_path_factory.mktemp("tiny")
     args = ["--algo", "ppo", "--config", str(train.AGENTS / "ppo_residual.yaml"),

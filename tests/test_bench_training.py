@@ -80,7 +80,7 @@ def test_default_difficulty_draw_is_unchanged():
 
 
 def test_train_with_the_pure_settings_runs_the_curriculum_and_records_it(tmp_path):
-    import train
+    from agents import train
 
     args = ["--algo", "ppo", "--config", str(train.AGENTS / "ppo_pure.yaml"),
             "--total-timesteps", "128", "--n-envs", "1", "--out", str(tmp_path), "--no-progress",
@@ -93,7 +93,7 @@ def test_train_with_the_pure_settings_runs_the_curriculum_and_records_it(tmp_pat
 
 
 def test_train_refuses_a_curriculum_on_a_fixed_course(tmp_path, capsys):
-    import train
+    from agents import train
 
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--course", "flat",
             "--out", str(tmp_path / "o")]  # fmt: skip
@@ -109,7 +109,7 @@ def test_a_resumed_run_reaches_its_total_and_keeps_its_evaluations(tmp_path):
     evaluations from before the stop."""
     import numpy as np
 
-    import train
+    from agents import train
 
     common = ["--algo", "ppo", "--config", str(train.AGENTS / "ppo_pure.yaml"), "--n-envs", "1",
               "--out", str(tmp_path), "--no-progress", "--set", "n_steps=64",
@@ -134,7 +134,7 @@ def test_a_resumed_run_reaches_its_total_and_keeps_its_evaluations(tmp_path):
 def test_a_resume_that_cannot_continue_is_refused_before_anything_is_written(tmp_path, capsys):
     import zipfile
 
-    import train
+    from agents import train
 
     checkpoint = tmp_path / "rl_model_100_steps.zip"
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--resume", str(checkpoint),
@@ -153,7 +153,7 @@ def test_a_resume_that_cannot_continue_is_refused_before_anything_is_written(tmp
 def test_a_resumed_evaluation_replaces_the_best_model_only_with_a_better_one(tmp_path):
     import numpy as np
 
-    import train
+    from agents import train
 
     path = tmp_path / "evaluations.npz"
     np.savez(path, timesteps=[10, 20], results=[[5.0, 7.0], [1.0, 2.0]], ep_lengths=[[3, 3]] * 2)

@@ -182,3 +182,13 @@ def test_new_commands_and_shared_options_refuse_bad_values(tmp_path, capsys, arg
     err = capsys.readouterr().err
     assert fragment in err and "Traceback" not in err
     assert not (tmp_path / "x").exists()
+
+
+def test_train_is_a_command_with_its_own_options_and_checks(capsys):
+    """``skidsteer train`` hands its options to the trainer (agents/train.py): its help lists
+    them, and a bad one exits 2 naming it before anything is built."""
+    assert main(["train", "--help"]) == 0
+    assert "--total-timesteps" in capsys.readouterr().out
+    assert main(["train", "--n-envs", "0"]) == 2
+    assert "--n-envs" in capsys.readouterr().err
+    assert main(["run", "--course", "flat", "--bogus"]) == 2  # others still refuse extras

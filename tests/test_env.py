@@ -134,7 +134,7 @@ def test_bad_options_are_refused():
 @pytest.mark.train("a short SB3 training per shipped config")
 @pytest.mark.parametrize("config", ["ppo.yaml", "ppo_residual.yaml"])
 def test_training_smoke_run_saves_a_model_that_loads_and_predicts(tmp_path, config):
-    import train
+    from agents import train
 
     code = train.main([
         "--algo", "ppo", "--config", str(train.AGENTS / config), "--total-timesteps", "256",

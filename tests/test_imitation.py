@@ -120,7 +120,7 @@ def test_bad_imitation_settings_are_named(data, fragment):
 def test_imitation_that_cannot_run_is_refused_before_anything_is_written(
     tmp_path, capsys, extra, fragment
 ):
-    import train
+    from agents import train
 
     out = tmp_path / "o"
     args = ["--config", str(train.AGENTS / "ppo_pure_dagger.yaml"), "--out", str(out), *extra]
@@ -161,7 +161,7 @@ def test_mirrored_labels_are_the_mirror_images_of_the_states_and_actions():
 @pytest.mark.train("DAgger rounds of navigator labels and training")
 @pytest.mark.parametrize("mirror", [False, True])
 def test_dagger_clones_the_navigator_on_a_course_it_never_saw(tmp_path, mirror):
-    import train
+    from agents import train
     from agents.policies import SB3Policy
 
     args = ["--config", str(train.AGENTS / "ppo_pure_dagger.yaml"), "--n-envs", "1",

@@ -65,7 +65,7 @@ def test_symmetry_passes_remove_a_policy_s_preferred_side():
 def test_train_with_mirror_passes_logs_the_mirror_loss_and_saves_a_plain_ppo(tmp_path):
     from stable_baselines3 import PPO
 
-    import train
+    from agents import train
 
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
             "--set", "mirror_passes=2", "--set", "checkpoint_freq=64"]  # fmt: skip

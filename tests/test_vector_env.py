@@ -253,7 +253,7 @@ def test_train_learns_the_same_policy_in_every_layout(tmp_path):
     from stable_baselines3 import PPO
     from tiny_run import TINY
 
-    import train
+    from agents import train
 
     weights = []
     for processes in ("1", "2"):

@@ -15,7 +15,7 @@ pytest.importorskip("stable_baselines3")
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
     """A 64-step PPO run of the pure settings: the model to start from."""
-    import train
+    from agents import train
 
     out = tmp_path_factory.mktemp("saved")
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(out), *TINY]
@@ -34,7 +34,7 @@ def test_a_warm_start_has_the_saved_weights_and_statistics_and_its_own_settings(
     """With a learning rate of 0 nothing moves in training, so the new run's final weights are
     the saved model's (but the log std, set to init_log_std); its steps count from 0, its
     learning rate is its own, and its observation statistics carry on from the saved ones."""
-    import train
+    from agents import train
 
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
             "--set", f"init_from={saved}", "--set", "init_log_std=-3.0",
@@ -58,7 +58,7 @@ def test_a_warm_start_has_the_saved_weights_and_statistics_and_its_own_settings(
 
 def test_a_warm_started_run_resumes_with_its_own_command(saved, tmp_path):
     """The same command with --resume continues from the checkpoint (not from init_from)."""
-    import train
+    from agents import train
 
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
             "--set", f"init_from={saved}", "--set", "checkpoint_freq=64"]  # fmt: skip
@@ -82,7 +82,7 @@ def test_a_warm_started_run_resumes_with_its_own_command(saved, tmp_path):
 def test_a_warm_start_that_cannot_fit_is_refused_before_anything_is_written(
     saved, tmp_path, capsys, extra, fragment
 ):
-    import train
+    from agents import train
 
     out = tmp_path / "o"
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(out),
@@ -92,7 +92,7 @@ def test_a_warm_start_that_cannot_fit_is_refused_before_anything_is_written(
 
 
 def test_init_log_std_and_imitation_need_init_from_alone(saved, tmp_path, capsys):
-    import train
+    from agents import train
 
     out = tmp_path / "o"
     base = ["--out", str(out), "--total-timesteps", "1000"]

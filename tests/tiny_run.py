@@ -11,7 +11,7 @@ TINY = ["--n-envs", "1", "--no-progress", "--total-timesteps", "64", "--set", "n
 
 def assert_refused(args: list[str], out: Path, capsys, fragment: str) -> None:
     """``train.py`` with ``args`` exits 2, names ``fragment`` on stderr and leaves no ``out``."""
-    import train
+    from agents import train
 
     assert train.main(args) == 2
     assert fragment in capsys.readouterr().err

@@ -32,6 +32,7 @@ from skidsteer_env.cli import (
     run,
     scenario,
     sweep,
+    train,
     validate,
     views,
 )
@@ -42,7 +43,8 @@ from skidsteer_env.version import __version__
 __all__ = ["Interrupted", "count_arg", "main", "parser", "seed_arg"]
 
 # in the order of ``skidsteer --help``
-COMMAND_MODULES = (scenario, run, views, bench, library, measured, validate, demo, perf, sweep)
+COMMAND_MODULES = (scenario, run, views, bench, library, measured, validate, demo, perf, sweep,
+                   train)  # fmt: skip
 
 DESCRIPTION = """\
 The skidsteer command: scenarios, course runs, the demo, benchmarks, measured tests.
@@ -94,7 +96,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     numerical failure (each with a message on stderr and nothing written)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = parser().parse_args(argv)
+        p = parser()
+        args, rest = p.parse_known_args(argv)
+        if rest and not hasattr(args, "options"):
+            p.error(f"unrecognized arguments: {' '.join(rest)}")
+        if hasattr(args, "options"):  # a command that parses its own options (train)
+            args.options = rest
     except SystemExit as exc:  # argparse: --help, --version (0) or a bad flag (2, printed)
         return int(exc.code or 0)
     args.command_line = ["skidsteer", *argv]

@@ -1,4 +1,5 @@
-"""What the commands share: value types (numbers with bounds, counts, seeds, distances), the
+"""What the commands share: value types (numbers with bounds, counts and seeds from
+:mod:`skidsteer_env.value_types`; distances), the
 options several commands take (``--set``, ``--jobs``, ``--seed``, ``--json``, the vehicle and
 the simulation settings), each added by one function, the summary printed after a run and the
 staged output folder.
@@ -11,57 +12,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
-import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+from skidsteer_env.value_types import count_arg, number, seed_arg
 
 EXIT_BAD_INPUT = 2
 EXIT_NUMERICAL_FAILURE = 3
 SUMMARY_KEYS_SHOWN = 16
 MAX_DISTANCE_M = 100_000.0
-MAX_SEED = 2**31 - 1
-
-
-def number(lo: float, hi: float, lo_open: bool = False) -> Callable[[str], float]:
-    """An argparse type: a finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
-    op = ">" if lo_open else ">="
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        low_ok = value > lo if lo_open else value >= lo
-        if not (math.isfinite(value) and low_ok and value <= hi):
-            raise argparse.ArgumentTypeError(
-                f"{text} is not allowed: a finite number {op} {lo:g} and <= {hi:g}"
-            )
-        return value
-
-    return parse
-
-
-def _whole_number(text: str, lo: int, hi: int, allowed: str) -> int:
-    """``text`` as a whole number in [lo, hi], or an argparse error saying ``allowed``."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not lo <= value <= hi:
-        raise argparse.ArgumentTypeError(f"{text} is not allowed: {allowed}")
-    return value
-
-
-def count_arg(text: str) -> int:
-    """An argparse type: a whole number >= 1."""
-    return _whole_number(text, 1, sys.maxsize, "a whole number >= 1")
-
-
-def seed_arg(text: str) -> int:
-    """An argparse type: a seed, a whole number in [0, 2^31 - 1]."""
-    return _whole_number(text, 0, MAX_SEED, "a whole number in [0, 2^31 - 1]")
 
 
 def distance_arg(text: str) -> float:
