@@ -63,12 +63,6 @@ def channel_gaps(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> dict[str
     return out
 
 
-def signal_gap(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> float:
-    """RMS over channels of RMS(b - a) / spread(a), on their common time span."""
-    terms = list(channel_gaps(a, b).values())
-    return float(math.sqrt(np.mean(np.square(terms)))) if terms else 0.0
-
-
 def maneuver_gap(
     task: tuple[VehicleConfig, dict[str, dict[str, float]], Any],
 ) -> tuple[float, dict[str, float]]:

@@ -177,10 +177,3 @@ def write_result(result: ScenarioResult, out_dir: str | os.PathLike) -> Path:
             save_figure(plot(signals, result.summary), out / f"{name}.png")
         write_json(out / "summary.json", result.summary)
     return out
-
-
-def wheel_means(signals: dict[str, np.ndarray], pattern: str, mask: np.ndarray) -> dict[str, float]:
-    """Mean of ``pattern.format(w)`` over ``mask`` for each wheel, keyed LF..RR."""
-    from skidsteer_env.wheels import WHEELS
-
-    return {w: float(np.mean(signals[pattern.format(w)][mask])) for w in WHEELS.names}

@@ -132,10 +132,6 @@ class GroundModel:
             field[:] = getattr(self, name)
             setattr(self, name, field)
 
-    @property
-    def has_soft_soil(self) -> bool:
-        return self.tables is not None
-
     def update(self, x: np.ndarray, y: np.ndarray) -> bool:
         """Refresh the per-wheel inputs (in place) at wheel positions (x, y); True if they
         were re-evaluated."""

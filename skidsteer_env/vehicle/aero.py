@@ -17,12 +17,6 @@ from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.kernel import kernel
 
 
-def drag_force(cfg: AeroConfig, velocity: np.ndarray) -> np.ndarray:
-    """World drag force (3,) in N for the body's world velocity ``velocity`` (3,) in m/s."""
-    v = np.asarray(velocity, dtype=float)
-    return -0.5 * cfg.air_density * cfg.cd_a * np.linalg.norm(v) * v
-
-
 class AeroDrag(ForceElement):
     """Drag of a drag area ``cd_a`` (m^2) at ``centre_of_pressure`` (vehicle frame, m), booked
     under ``account`` (so an effect can add a drag area of its own)."""
