@@ -208,3 +208,13 @@ def test_the_demo_needs_no_extra_and_make_demo_installs_none():
     out = subprocess.run([sys.executable, "-c", code],
                          capture_output=True, text=True, cwd=root, timeout=120)  # fmt: skip
     assert out.returncode == 0, out.stderr
+
+
+def test_train_is_a_command_with_its_own_options_and_checks(capsys):
+    """``skidsteer train`` hands its options to the trainer (agents/train.py): its help lists
+    them, and a bad one exits 2 naming it before anything is built."""
+    assert main(["train", "--help"]) == 0
+    assert "--total-timesteps" in capsys.readouterr().out
+    assert main(["train", "--n-envs", "0"]) == 2
+    assert "--n-envs" in capsys.readouterr().err
+    assert main(["run", "--course", "flat", "--bogus"]) == 2  # others still refuse extras

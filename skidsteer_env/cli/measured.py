@@ -127,7 +127,8 @@ def _compare(args: argparse.Namespace) -> int:
 def _discover(args: argparse.Namespace) -> int:
     if args.self_test:
         return _self_test(args)
-    from skidsteer_env.measured.discover import candidates_of, discover
+    from skidsteer_env.measured.candidates import candidates_of
+    from skidsteer_env.measured.discover import discover
     from skidsteer_env.measured.spec import load_test
     from skidsteer_env.measured.writing import write_discovery
 
@@ -177,7 +178,7 @@ def gap_text(before: float, after: float) -> str:
 def discovery_lines(found) -> list[str]:
     """What discover found, for a person: the named effect with its sizes and units first,
     then the rest of its summary, then the gaps before -> after (per cent) beside the floor."""
-    from skidsteer_env.measured.discover import CONFUSION_MARGIN
+    from skidsteer_env.measured.judgement import CONFUSION_MARGIN
 
     lines = found.summary()
     sizes = sizes_text(found.parameters)
