@@ -361,3 +361,58 @@ def test_ray_backend_without_ray_is_a_clear_error(tmp_path, capsys, monkeypatch)
     err = capsys.readouterr().err
     assert "pip install" in err and "Traceback" not in err
     assert not out.exists()
+
+
+def _children(pid: int) -> set[int]:
+    """Process ids whose parent is ``pid`` (Linux /proc)."""
+    kids = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            kids.add(int(stat.parent.name))
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return False
+    return fields[0] != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads process parents from /proc")
+@pytest.mark.slow("a study stopped by SIGTERM in a subprocess and resumed")
+def test_sigterm_stops_the_workers_keeps_finished_runs_and_a_resume_repeats_nothing(tmp_path):
+    durations = [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+    study = write_study(tmp_path / "settle.yaml", settle_study(durations))
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "skidsteer_env.cli", "sweep", str(study), "--out", str(out)]
+    proc = subprocess.Popen(
+        [*cmd, "--jobs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.monotonic() + 180.0
+    while not results(out) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    children = _children(proc.pid)  # two workers and the resource tracker
+    proc.send_signal(signal.SIGTERM)  # the driver alone, as a scheduler or `kill` sends it
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 143, stderr
+    assert "SIGTERM" in stderr and "workers are stopped" in stderr and "Traceback" not in stderr
+    assert len(children) >= 3
+    gone_by = time.monotonic() + 10.0
+    while any(_alive(p) for p in children) and time.monotonic() < gone_by:
+        time.sleep(0.05)
+    assert not any(_alive(p) for p in children)
+    before = results(out)
+    assert 1 <= len(before) < len(durations)
+    assert f"{len(before)} finished runs are kept" in stderr
+    table = run(study, jobs=1, out=out, progress=False)
+    after = results(out)
+    assert (table["status"] == "ok").all() and sorted(table["params.duration"]) == durations
+    assert all(after[k] == v for k, v in before.items())  # finished runs were not run again
+    timing = json.loads((out / "timing.json").read_text())
+    assert timing["runs_this_session"] == len(durations) - len(before)

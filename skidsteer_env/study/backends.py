@@ -115,11 +115,20 @@ class LocalBackend:
                     for future, spec in inflight.items():
                         on_record(_outcome(future, spec))
                     return
-        except BaseException:
+        except BaseException:  # an interrupt (SIGINT, or SIGTERM turned into one by the cli)
             _terminate(pool)
+            _keep_finished(inflight, on_record)
             raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _keep_finished(inflight: dict[Future, dict[str, Any]], on_record: OnRecord) -> None:
+    """Record the runs that finished while the interrupt arrived (nothing finished is lost)."""
+    for future in list(inflight):
+        if future.done() and not future.cancelled() and future.exception() is None:
+            inflight.pop(future)
+            on_record(future.result())
 
 
 def _outcome(future: Future, spec: dict[str, Any]) -> dict[str, Any]:

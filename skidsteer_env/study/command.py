@@ -1,8 +1,8 @@
 """``skidsteer sweep STUDY.yaml --out DIR``: the command line of a trade study.
 
 Exit codes: 0 every run ok, 1 some runs failed (recorded, the others finished), 2 bad input
-(the study file, an option; nothing ran), 130 interrupted (finished runs kept: the same
-command resumes).
+(the study file, an option; nothing ran), 130 interrupted by SIGINT (Ctrl-C), 143 by
+SIGTERM: the workers are stopped and every finished run is kept (the same command resumes).
 """
 
 from __future__ import annotations
@@ -73,13 +73,8 @@ def _run(study: Any, args: argparse.Namespace) -> int:
         table = run(
             study, args.backend, args.jobs, args.out, args.address, args.limit, args.retry_failed
         )
-    except KeyboardInterrupt:
-        print(
-            f"\ninterrupted: finished runs are kept in {args.out}/runs; the same command "
-            "resumes the study",
-            file=sys.stderr,
-        )
-        return 130
+    except KeyboardInterrupt as exc:  # SIGTERM arrives as cli.Interrupted (a KeyboardInterrupt)
+        return interrupted(exc, args.out)
     failed = int((table["status"] != "ok").sum())
     print(markdown_table(table.drop(columns=["error"]).head(SHOWN_ROWS)), end="")
     if len(table) > SHOWN_ROWS:
@@ -89,6 +84,23 @@ def _run(study: Any, args: argparse.Namespace) -> int:
         f"{args.out}/ (results.csv, results.parquet, report.md, plots/)"
     )
     return 1 if failed else 0
+
+
+def interrupted(exc: KeyboardInterrupt, out: Any) -> int:
+    """Say that a study was stopped (its workers with it) and what is kept; the exit code,
+    128 + the signal number (130 SIGINT, 143 SIGTERM)."""
+    import signal
+
+    from skidsteer_env.study.store import RunStore
+
+    signum = int(getattr(exc, "signum", signal.SIGINT))
+    kept = RunStore(out).finished_count()
+    print(
+        f"\ninterrupted ({signal.Signals(signum).name}): the workers are stopped; {kept} "
+        f"finished runs are kept in {out}/runs; the same command resumes the study",
+        file=sys.stderr,
+    )
+    return 128 + signum
 
 
 def _benchmark(study: Any, args: argparse.Namespace) -> int:

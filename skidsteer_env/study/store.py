@@ -47,6 +47,10 @@ class RunStore:
         result = self.result(run_id)
         return result is not None and not (retry_failed and result["status"] != "ok")
 
+    def finished_count(self) -> int:
+        """How many run folders hold a ``result.json`` (finished, ok or failed)."""
+        return sum(1 for _ in self.runs.glob("*/result.json")) if self.runs.is_dir() else 0
+
     def write_plan(self, plan: Plan) -> None:
         """``study.json``: the study as validated and its run ids."""
         write_json(
