@@ -32,9 +32,10 @@ FLOORS: tuple[Floor, ...] = (
     Floor("views", "3D scenes, cameras, video and the replay of a recorded run", ("view",)),
     Floor("environments", "the Gymnasium environments (single and vector)", ("envs",)),
     Floor("agents", "policies and trainers (the top-level ``agents`` package)", ("agents",)),
-    Floor("workflows", "what runs many simulations: measured data, studies, benchmarks, "
-          "validation, performance", ("measured", "study", "bench", "validation", "perf",
-                                      "perf_discover", "perf_memory")),
+    Floor("workflows", "what runs many simulations: measured data, studies, mobility maps, "
+          "benchmarks, validation, performance",
+          ("measured", "study", "mobility", "bench", "validation", "perf", "perf_discover",
+           "perf_memory")),
     Floor("interface", "the command line and the package's face", ("cli", "__init__")),
 )  # fmt: skip
 

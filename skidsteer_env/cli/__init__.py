@@ -28,6 +28,7 @@ from skidsteer_env.cli import (
     demo,
     library,
     measured,
+    mobility,
     perf,
     run,
     scenario,
@@ -42,7 +43,9 @@ from skidsteer_env.version import __version__
 __all__ = ["Interrupted", "count_arg", "main", "parser", "seed_arg"]
 
 # in the order of ``skidsteer --help``
-COMMAND_MODULES = (scenario, run, views, bench, library, measured, validate, demo, perf, sweep)
+COMMAND_MODULES = (
+    scenario, run, views, bench, library, measured, validate, demo, perf, sweep, mobility
+)  # fmt: skip
 
 DESCRIPTION = """\
 The skidsteer command: scenarios, course runs, the demo, benchmarks, measured tests.

@@ -28,6 +28,8 @@ from skidsteer_env.study.runner import describe, execute
 
 BACKENDS = ("local", "ray")
 OnRecord = Callable[[dict[str, Any]], None]
+Task = Callable[[dict[str, Any]], dict[str, Any]]
+"""What a worker runs: a module-level function, spec in, record out (default :func:`execute`)."""
 
 
 class StudyError(SkidSteerError):
@@ -87,13 +89,15 @@ class LocalBackend:
     def __init__(self, jobs: int | None = None) -> None:
         self.jobs = jobs or cpu_count()
 
-    def map(self, specs: Iterable[dict[str, Any]], on_record: OnRecord) -> None:
-        """Run every spec; call ``on_record`` in the driver as each finishes."""
+    def map(
+        self, specs: Iterable[dict[str, Any]], on_record: OnRecord, task: Task = execute
+    ) -> None:
+        """Run ``task`` on every spec; call ``on_record`` in the driver as each finishes."""
         pending = collections.deque(specs)
         while pending:
-            self._drain(pending, on_record)
+            self._drain(pending, on_record, task)
 
-    def _drain(self, pending: collections.deque, on_record: OnRecord) -> None:
+    def _drain(self, pending: collections.deque, on_record: OnRecord, task: Task) -> None:
         import multiprocessing
 
         ctx = multiprocessing.get_context("spawn")
@@ -103,7 +107,7 @@ class LocalBackend:
             while pending or inflight:
                 while pending and len(inflight) < self.jobs:
                     spec = pending.popleft()
-                    inflight[pool.submit(execute, spec)] = spec
+                    inflight[pool.submit(task, spec)] = spec
                 done, _ = wait(inflight, return_when=FIRST_COMPLETED)
                 broken = False
                 for future in done:
@@ -162,15 +166,17 @@ class RayBackend:
             ) from None
         self.jobs, self.address = jobs, address
 
-    def map(self, specs: Iterable[dict[str, Any]], on_record: OnRecord) -> None:
-        """Run every spec as a Ray task; call ``on_record`` as each finishes."""
+    def map(
+        self, specs: Iterable[dict[str, Any]], on_record: OnRecord, task: Task = execute
+    ) -> None:
+        """Run ``task`` on every spec as a Ray task; call ``on_record`` as each finishes."""
         import ray
 
         started_here = not ray.is_initialized()
         if started_here:
             self._init(ray)
         try:
-            self._drain(ray, collections.deque(specs), on_record)
+            self._drain(ray, collections.deque(specs), on_record, task)
         finally:
             if started_here:
                 ray.shutdown()
@@ -183,8 +189,8 @@ class RayBackend:
             options |= {"num_cpus": self.jobs or cpu_count(), "include_dashboard": False}
         ray.init(address=self.address, **options)
 
-    def _drain(self, ray, pending: collections.deque, on_record: OnRecord) -> None:
-        task = ray.remote(num_cpus=1)(execute)
+    def _drain(self, ray, pending: collections.deque, on_record: OnRecord, fn: Task) -> None:
+        task = ray.remote(num_cpus=1)(fn)
         window = self.jobs or max(1, int(ray.cluster_resources().get("CPU", 1)))
         inflight: dict[Any, dict[str, Any]] = {}
         try:

@@ -13,11 +13,15 @@ import os
 import socket
 import time
 import traceback
+from collections.abc import Callable
 from typing import Any
 
+Simulate = Callable[[dict[str, Any]], tuple[dict[str, Any], dict[str, Any]]]
 
-def execute(spec: dict[str, Any]) -> dict[str, Any]:
-    """Run ``spec``; return ``{id, status, summary, derived, error, started, finished,
+
+def execute(spec: dict[str, Any], simulate_fn: Simulate | None = None) -> dict[str, Any]:
+    """Run ``spec`` with ``simulate_fn`` (a module-level function, default :func:`simulate`:
+    a course run or maneuver); return ``{id, status, summary, derived, error, started, finished,
     import_s, run_s, host, pid}`` (``status`` ``ok`` or ``failed``; ``started``/``finished``
     wall clock, s since the epoch; ``import_s`` the time to import the simulator, 0 after a
     worker's first run; ``run_s`` the run's own wall time and ``cpu_s`` its CPU time, s)."""
@@ -28,7 +32,7 @@ def execute(spec: dict[str, Any]) -> dict[str, Any]:
     try:
         _import_simulator()
         t1, cpu1 = time.perf_counter(), time.process_time()
-        summary, derived = simulate(spec)
+        summary, derived = (simulate_fn or simulate)(spec)
         record |= {"status": "ok", "summary": summary, "derived": derived}
     except Exception as exc:  # a run's failure is data, whatever it is
         record |= {"status": "failed", "error": describe(exc)}

@@ -1,0 +1,58 @@
+"""``skidsteer mobility``: NG-NRMM events over soils x slopes, speed-made-good and GO/NO-GO maps
+(options and handler live with the map, :mod:`skidsteer_env.mobility.command`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from skidsteer_env.cli.common import (
+    _whole_number,
+    add_jobs,
+    add_seed,
+    add_vehicle,
+    count_arg,
+    number,
+)
+
+
+def add(sub: argparse._SubParsersAction) -> None:
+    """Register ``mobility``."""
+    p = sub.add_parser("mobility", help="mobility maps: NG-NRMM events over soils x slopes")
+    add_arguments(p)
+    p.set_defaults(handler=_mobility)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``skidsteer mobility``."""
+    p.add_argument("--soils", default="all", help="all, or a comma list of soils or soil files")
+    p.add_argument("--slopes", default="0:40:5", help="degrees: START:STOP:STEP or a comma list")
+    p.add_argument("--out", required=True, help="map folder: runs/, results.csv, plots/")
+    p.add_argument(
+        "--soil-uncertainty", type=_draws, default=0, metavar="N",
+        help="N soil-strength draws per soil (0: the library soils as they are)",
+    )  # fmt: skip
+    add_seed(p, 0, "seed of the soil draws")
+    p.add_argument(
+        "--speed", type=number(0.0, 15.0, lo_open=True), default=3.0,
+        help="m/s asked of every run (1: the crawl of the gradeability event)",
+    )  # fmt: skip
+    p.add_argument("--duration", type=number(2.0, 60.0), default=4.0, help="s of each run")
+    p.add_argument("--backend", default="local", choices=("local", "ray"))
+    add_jobs(p, None, "workers (default: the cores)")
+    p.add_argument("--address", default=None, help="Ray cluster: auto or HOST:PORT")
+    add_vehicle(p)
+    p.add_argument(
+        "--compare", action="append", default=[], metavar="KEY=VALUE",
+        help="a second vehicle variant: the first with these changes, mapped side by side",
+    )  # fmt: skip
+    p.add_argument("--limit", type=count_arg, default=None, help="run only the first N cells")
+
+
+def _draws(text: str) -> int:
+    return _whole_number(text, 0, 1000, "a whole number of draws in [0, 1000]")
+
+
+def _mobility(args: argparse.Namespace) -> int:
+    from skidsteer_env.mobility.command import mobility
+
+    return mobility(args)

@@ -1,0 +1,10 @@
+"""Mobility maps the way the field assesses them (NG-NRMM): the standard events
+(:mod:`skidsteer_env.scenarios.mobility`) over soils x slopes (x soil draws, x vehicle variants)
+on the sweep engine's backends, reduced to a tidy table, speed-made-good and GO/NO-GO maps.
+
+* :mod:`~skidsteer_env.mobility.plan`: the cells (soil, slope, draw, variant), their checks,
+  stable ids and worker specs; the seeded soil-strength draws;
+* :mod:`~skidsteer_env.mobility.cell`: one cell in a worker (spec in, record out);
+* :mod:`~skidsteer_env.mobility.maps`: the table, the per-soil figures and the maps;
+* :mod:`~skidsteer_env.mobility.command`: ``skidsteer mobility``.
+"""

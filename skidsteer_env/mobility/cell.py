@@ -1,0 +1,33 @@
+"""One cell of a mobility map in a worker: the wheel events, the climb and the side-slope run
+of one vehicle on one soil (draw) at one slope; a plain-data spec in, a plain-data record out
+(the sweep's record, :func:`skidsteer_env.study.runner.execute`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def execute(spec: dict[str, Any]) -> dict[str, Any]:
+    """The record of one cell (status, summary, timing; a failure is data)."""
+    from skidsteer_env.study.runner import execute as timed
+
+    return timed(spec, simulate)
+
+
+def simulate(spec: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``(summary, derived)`` of one cell: ``summary`` holds ``wheel``, ``climb`` and
+    ``side_slope`` (each event's figures); ``derived`` is empty."""
+    from skidsteer_env.config import SimConfig, VehicleConfig, validate
+    from skidsteer_env.io import to_jsonable
+    from skidsteer_env.scenarios.mobility import climb, side_slope, wheel_events
+
+    vehicle = validate(VehicleConfig, spec["vehicle"], f"cell {spec['id']}")
+    sim = validate(SimConfig, spec["sim"], f"cell {spec['id']}")
+    args = (vehicle, spec["soil"], spec["slope_deg"], spec["speed"], spec["duration"], sim)
+    wheel = wheel_events(vehicle, spec["soil"], spec["strength"])
+    summary = {
+        "wheel": {k: v for k, v in wheel.items() if not isinstance(v, list)},
+        "climb": climb(*args, strength=spec["strength"]),
+        "side_slope": side_slope(*args, strength=spec["strength"]),
+    }
+    return to_jsonable(summary), {}
