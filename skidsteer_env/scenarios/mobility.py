@@ -58,25 +58,31 @@ DP_SLIP = 0.2
 def wheel_events(vehicle: VehicleConfig, soil_name: str, strength: float = 1.0) -> dict[str, Any]:
     """Drawbar pull / load and tractive efficiency against slip, and the towed motion
     resistance, of one wheel of ``vehicle`` at its static load on ``soil_name`` (cohesion and
-    Bekker moduli times ``strength``). Quasi-static, no PyBullet."""
+    Bekker moduli times ``strength``). Quasi-static, no PyBullet.
+
+    As in the vehicle (:mod:`skidsteer_env.vehicle.tire`), the tire's own flexing loss, its
+    ``rolling_resistance`` coefficient, adds to the soil's compaction and bulldozing (Wong,
+    *Theory of Ground Vehicles*, tires on deformable terrain); on hard ground the tire rolls
+    with that coefficient times the ground's ``rolling_resistance`` over asphalt's.
+    """
     from skidsteer_env.scenarios.wheel_rig import run_wheel_rig
     from skidsteer_env.terrain.ground import soil_name as canonical
     from skidsteer_env.terrain.soils import get_soil
 
     soil = _scaled(get_soil(canonical(soil_name)), strength)
-    load = vehicle.total_mass * 9.81 / 6.0
     tire = vehicle.tire
-    pressure = tire.inflation_pressure + tire.carcass_pressure
     slips = np.round(np.linspace(0.0, 0.9, 46), 6)
     if soil.kind == "hard":
-        return _hard_wheel(soil, slips)
-    rig = run_wheel_rig(
-        soil, soil_name, load, tire.radius, tire.width, pressure, False, None, slips
-    )
-    dp = np.asarray(rig["drawbar_pull_n"]) / load
-    torque = np.asarray(rig["torque_nm"])
-    thrust_equiv = np.where(torque > 0.0, torque / tire.radius, np.inf)
-    eta = np.clip(np.asarray(rig["drawbar_pull_n"]) / thrust_equiv * (1.0 - slips), 0.0, 1.0)
+        return _hard_wheel(soil, tire.rolling_resistance, slips)
+    load = vehicle.total_mass * 9.81 / 6.0
+    pressure = tire.inflation_pressure + tire.carcass_pressure
+    rig = run_wheel_rig(soil, soil_name, load, tire.radius, tire.width, pressure, False, None,
+                        slips)  # fmt: skip
+    pull = np.asarray(rig["drawbar_pull_n"]) - tire.rolling_resistance * load
+    torque = np.asarray(rig["torque_nm"]) + tire.rolling_resistance * load * tire.radius
+    # eta = DP v / (T omega) with v = (1 - i) omega r (Wong, sec. 2.7)
+    eta = np.clip(pull * tire.radius * (1.0 - slips) / np.maximum(torque, 1e-9), 0.0, 1.0)
+    dp = pull / load
     dp20 = float(np.interp(DP_SLIP, slips, dp))
     return {
         "slip": slips.tolist(),
@@ -86,25 +92,28 @@ def wheel_events(vehicle: VehicleConfig, soil_name: str, strength: float = 1.0) 
         "dp_over_w_20": dp20,
         "dp_over_w_max": float(dp.max()),
         "tractive_efficiency_max": float(eta.max()),
-        "towed_resistance_over_w": float(rig["towed_resistance_coefficient"]),
+        "towed_resistance_over_w": rig["towed_resistance_coefficient"] + tire.rolling_resistance,
         "traction_go": dp20 > 0.0,
     }
 
 
-def _hard_wheel(soil: Any, slips: np.ndarray) -> dict[str, Any]:
+def _hard_wheel(soil: Any, tire_rolling: float, slips: np.ndarray) -> dict[str, Any]:
     """Hard ground: the soil model gives no forces; the figures come from the road's friction
-    scale (peak friction 0.8 x ``friction``, Chrono's TMeasy truck tire) and its rolling
-    resistance."""
+    scale (peak friction 0.8 x ``friction``: Chrono's TMeasy truck tire on dry asphalt) and the
+    tire's rolling resistance on it."""
+    from skidsteer_env.terrain.soils import get_soil
+
     mu = 0.8 * soil.friction
+    rolling = tire_rolling * soil.rolling_resistance / get_soil("asphalt").rolling_resistance
     return {
         "slip": slips.tolist(),
         "dp_over_w": None,
         "tractive_efficiency": None,
         "sinkage_m": None,
-        "dp_over_w_20": mu - soil.rolling_resistance,
-        "dp_over_w_max": mu - soil.rolling_resistance,
+        "dp_over_w_20": mu - rolling,
+        "dp_over_w_max": mu - rolling,
         "tractive_efficiency_max": None,
-        "towed_resistance_over_w": soil.rolling_resistance,
+        "towed_resistance_over_w": rolling,
         "traction_go": True,
     }
 
