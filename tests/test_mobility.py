@@ -148,3 +148,51 @@ def test_a_small_map_writes_table_summary_and_maps(tmp_path, capsys):
     # a second call finds every cell finished and runs nothing
     assert main(argv) == 0
     assert '"cells_this_session": 0' in (out / "timing.json").read_text()
+
+
+def _results(folder) -> dict[str, str]:
+    return {p.parent.name: p.read_text() for p in folder.glob("runs/*/result.json")}
+
+
+@pytest.mark.slow("the same map on the local pool and on a local Ray")
+def test_local_and_ray_give_the_same_map(tmp_path):
+    argv = ["mobility", "--soils", "clay,asphalt", "--slopes", "0,20", "--duration", "2",
+            "--jobs", "2"]  # fmt: skip
+    assert main([*argv, "--out", str(tmp_path / "local")]) == 0
+    assert main([*argv, "--out", str(tmp_path / "ray"), "--backend", "ray"]) == 0
+    local = pd.read_parquet(tmp_path / "local" / "results.parquet")
+    ray = pd.read_parquet(tmp_path / "ray" / "results.parquet")
+    pd.testing.assert_frame_equal(local, ray, check_exact=True)
+    assert (tmp_path / "local" / "soils.csv").read_bytes() == (
+        tmp_path / "ray" / "soils.csv"
+    ).read_bytes()
+
+
+@pytest.mark.slow("a map stopped by SIGTERM in a subprocess and resumed")
+def test_a_map_stopped_by_sigterm_resumes_without_repeating_a_cell(tmp_path):
+    import json
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "map"
+    cmd = [sys.executable, "-m", "skidsteer_env.cli", "mobility", "--soils",
+           "clay,sandy-loam,dry-sand", "--slopes", "0:30:10", "--duration", "2", "--out",
+           str(out)]  # fmt: skip
+    proc = subprocess.Popen(
+        [*cmd, "--jobs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.monotonic() + 300.0
+    while not _results(out) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and "workers are stopped" in stderr, stderr
+    before = _results(out)
+    assert 1 <= len(before) < 12
+    assert subprocess.run([*cmd, "--jobs", "1"], capture_output=True).returncode == 0
+    after = _results(out)
+    assert len(after) == 12 and all(after[k] == v for k, v in before.items())
+    timing = json.loads((out / "timing.json").read_text())
+    assert timing["cells_this_session"] == 12 - len(before)
