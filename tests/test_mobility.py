@@ -14,6 +14,7 @@ from skidsteer_env.scenarios.mobility import (
     GO_SPEED_FRACTION,
     climb,
     side_slope,
+    turn,
     wheel_events,
 )
 
@@ -86,6 +87,15 @@ def test_side_slope_holds_a_gentle_slope_and_drifts_more_on_a_steeper_one(vehicl
     assert steep["max_tilt_deg"] > gentle["max_tilt_deg"]
 
 
+def test_the_tightest_turn_skids_wider_than_commanded_and_costs_more_power_faster(vehicle):
+    slow, fast = turn(vehicle, "sandy-loam", 1.0, 3.0), turn(vehicle, "sandy-loam", 3.0, 3.0)
+    for t in (slow, fast):  # the tracks slide: wider than the no-slip radius of half a track
+        assert t["radius_m"] > 1.2 * t["commanded_radius_m"]
+        assert 0.0 < t["yaw_rate_ratio"] < 1.0
+    assert fast["power_kw"] > 1.5 * slow["power_kw"]
+    assert slow["go"]
+
+
 # -- the map: options, draws, the table -------------------------------------------------------
 
 
@@ -143,6 +153,8 @@ def test_a_small_map_writes_table_summary_and_maps(tmp_path, capsys):
     assert pd.read_csv(out / "results.csv").shape == table.shape
     soils = pd.read_csv(out / "soils.csv")
     assert set(soils["variant"]) == {"base", "compare: tire.inflation_pressure=250000"}
+    assert table["turn_radius_m"].notna().sum() == 2 * 2  # once per variant and soil
+    assert soils["turn_radius_m"].notna().all()
     for name in ("speed_made_good", "go", "side_slope_go", "dp_w"):
         assert (out / "plots" / f"{name}.png").stat().st_size > 10_000
     # a second call finds every cell finished and runs nothing

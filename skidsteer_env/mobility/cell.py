@@ -16,10 +16,11 @@ def execute(spec: dict[str, Any]) -> dict[str, Any]:
 
 def simulate(spec: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     """``(summary, derived)`` of one cell: ``summary`` holds ``wheel``, ``climb`` and
-    ``side_slope`` (each event's figures); ``derived`` is empty."""
+    ``side_slope`` (each event's figures) and, in the first slope's cell of a (variant, soil,
+    draw), ``turn``; ``derived`` is empty."""
     from skidsteer_env.config import SimConfig, VehicleConfig, validate
     from skidsteer_env.io import to_jsonable
-    from skidsteer_env.scenarios.mobility import climb, side_slope, wheel_events
+    from skidsteer_env.scenarios.mobility import climb, side_slope, turn, wheel_events
 
     vehicle = validate(VehicleConfig, spec["vehicle"], f"cell {spec['id']}")
     sim = validate(SimConfig, spec["sim"], f"cell {spec['id']}")
@@ -30,4 +31,7 @@ def simulate(spec: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
         "climb": climb(*args, strength=spec["strength"]),
         "side_slope": side_slope(*args, strength=spec["strength"]),
     }
+    if spec.get("turn"):  # once per (variant, soil, draw): on the level
+        summary["turn"] = turn(vehicle, spec["soil"], spec["speed"], spec["duration"], sim,
+                               strength=spec["strength"])  # fmt: skip
     return to_jsonable(summary), {}

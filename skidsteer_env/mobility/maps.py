@@ -4,13 +4,14 @@ gives the same table bit for bit whichever backend, job count or number of resta
 * ``results.csv`` / ``results.parquet``: one row per finished cell: ``run_id``, ``variant``,
   ``soil``, ``slope_deg``, ``draw``, ``strength``, the climb's figures (``speed_made_good_m_s``,
   ``go``, ``limit``, ``mean_slip``, ``mean_sinkage_m``, ``energy_per_km_kwh``, ...), the
-  side-slope run's (``side_*``), the wheel events' (``dp_over_w_20``, ``dp_over_w_max``,
+  side-slope run's (``side_*``), the turn's (``turn_radius_m``, ``turn_power_kw``, ``turn_go``:
+  in the first slope's cells only), the wheel events' (``dp_over_w_20``, ``dp_over_w_max``,
   ``tractive_efficiency_max``, ``towed_resistance_over_w``, ``traction_go``), ``status``,
   ``error``.
 * ``soils.csv``: per variant and soil: probability of GO and median speed made good at each
   slope reduced to the gradeability (steepest slope with P(GO) >= 0.5, and what limited the
   next steeper one), the steepest side slope held, DP/W at 20% slip, towed resistance,
-  energy per km on the level.
+  energy per km, speed made good and the turn on the level (the first slope).
 * ``plots/speed_made_good.png`` (median over the draws, 10-90% band), ``plots/go.png``
   (probability of GO, soils x slopes; 0/1 without soil uncertainty), ``plots/side_slope_go.png``,
   ``plots/dp_w.png`` (the wheel's DP/W and tractive efficiency against slip, per soil): a panel
@@ -31,6 +32,7 @@ from skidsteer_env.study.store import RunStore
 CLIMB = ("speed_made_good_m_s", "go", "limit", "mean_slip", "wheel_speed_ratio",
          "mean_sinkage_m", "max_tilt_deg", "overturned", "energy_per_km_kwh")  # fmt: skip
 SIDE = ("speed_made_good_m_s", "go", "drift_m", "max_tilt_deg", "overturned")
+TURN = ("radius_m", "power_kw", "go")
 WHEEL = ("dp_over_w_20", "dp_over_w_max", "tractive_efficiency_max", "towed_resistance_over_w",
          "traction_go")  # fmt: skip
 
@@ -45,7 +47,7 @@ def build_table(cells: list[Cell], store: RunStore) -> pd.DataFrame:
         summary = store.summary(cell.id) if result["status"] == "ok" else None
         row: dict[str, Any] = {"run_id": cell.id} | cell.coords
         for prefix, event, keys in (("", "climb", CLIMB), ("side_", "side_slope", SIDE),
-                                    ("", "wheel", WHEEL)):  # fmt: skip
+                                    ("turn_", "turn", TURN), ("", "wheel", WHEEL)):  # fmt: skip
             part = (summary or {}).get(event) or {}
             row |= {prefix + k: part.get(k) for k in keys}
         error = result.get("error") or {}
@@ -76,6 +78,9 @@ def soil_summary(table: pd.DataFrame) -> pd.DataFrame:
             "towed_resistance_over_w": g["towed_resistance_over_w"].median(),
             "energy_per_km_kwh_level": level["energy_per_km_kwh"].median(),
             "speed_made_good_level_m_s": level["speed_made_good_m_s"].median(),
+            "turn_radius_m": level["turn_radius_m"].median(),
+            "turn_power_kw": level["turn_power_kw"].median(),
+            "turn_go": level["turn_go"].astype(float).mean() >= 0.5,
         })  # fmt: skip
     return pd.DataFrame(rows)
 

@@ -135,6 +135,7 @@ def expand(
                     coords |= {"draw": draw, "strength": f}
                     spec = {"kind": "mobility", "vehicle": vehicle, "sim": sim_data}
                     spec |= coords | {"speed": speed, "duration": duration}
+                    spec["turn"] = slope == min(slopes)
                     point = {k: coords[k] for k in ("variant", "soil", "slope_deg", "draw")}
                     cid = run_id(point, spec)
                     cells.append(Cell(len(cells), cid, coords, {"id": cid} | spec))

@@ -21,6 +21,10 @@ library (or a user soil file) and, for the vehicle events, on a plane of one slo
   made good within :data:`REACHED` of the asked speed). At a crawl (1 m/s) this is the
   gradeability event: the steepest GO slope.
   Energy per km = (fuel at its heating value + battery net) / distance (the sweep's metric).
+* :func:`turn`: the tightest skid-steer turn on the level soil at ``speed``: the inner side
+  held still, the outer side at twice the speed. Reduced to the radius turned and the traction
+  power at the wheels; GO when the radius is at most two track widths and the yaw rate at least
+  a fifth of the commanded one.
 * :func:`side_slope`: the vehicle across a plane of ``slope_deg`` (the slope falls to its
   right), holding a straight path with a proportional yaw and lateral-offset loop on the side
   speeds. GO when it keeps moving (same speed rule), stays within :data:`SIDE_DRIFT_M` of the
@@ -51,6 +55,10 @@ SIDE_DRIFT_M = 1.0
 """Largest lateral departure from the path (m) a side-slope run may take and be GO."""
 ROLLOVER_DEG = 45.0
 """Roll or pitch beyond which the run counts as a rollover (NO-GO)."""
+TURN_RADIUS_TRACKS = 2.0
+"""A GO turn has a radius of at most this many track widths (our choice, not an NRMM value)."""
+TURN_YAW_FRACTION = 0.2
+"""... and at least this fraction of the commanded yaw rate."""
 DP_SLIP = 0.2
 """Slip at which drawbar pull is quoted (NRMM's DP/W at 20% slip)."""
 
@@ -226,6 +234,53 @@ def side_slope(
     out["drift_m"] = drift
     out["go"] = bool(out["go"] and drift <= SIDE_DRIFT_M)
     return out | {"event": "side-slope"}
+
+
+def turn(
+    vehicle: VehicleConfig,
+    soil_name: str,
+    speed: float = 3.0,
+    duration: float = 4.0,
+    sim: SimConfig | None = None,
+    strength: float = 1.0,
+) -> dict[str, Any]:
+    """The tightest skid-steer turn at ``speed`` (m/s) on level ``soil_name``: the inner side's
+    wheels held still, the outer ones at twice the speed (commanded radius half the track, mean
+    wheel speed ``speed``), for ``duration`` s. Reduced to the turn's radius (speed of the
+    reference point over the yaw rate) and the traction power at the wheels (sum of torque x
+    spin), means over the last half. GO when the radius is at most :data:`TURN_RADIUS_TRACKS`
+    tracks and the yaw rate at least :data:`TURN_YAW_FRACTION` of the commanded one (it keeps
+    turning rather than digging in)."""
+    s = make_slope_simulator(vehicle, soil_name, 0.0, 0.0, sim or SimConfig(), strength)
+    try:
+        place_on_plane(s, speed)
+        s.start_recording()
+        outer = 2.0 * speed / s.cfg.tire.radius
+        s.run(duration, DriveCommand.speeds(0.0, outer), stop=HealthGuard())
+        check_state(s)
+        sig = s.signals()
+    finally:
+        s.close()
+    t = sig["time_s"]
+    half = t >= t[0] + 0.5 * (t[-1] - t[0])
+    track = 2.0 * abs(vehicle.roadarms["LF"].pivot[1])
+    yaw_rate = float(np.mean(np.gradient(np.unwrap(np.radians(sig["yaw_deg"])), t)[half]))
+    v = float(np.mean(np.hypot(np.gradient(sig["x_m"], t), np.gradient(sig["y_m"], t))[half]))
+    wheels = [k.removesuffix("_torque_nm") for k in sig if k.endswith("_torque_nm")]
+    wheels = [w for w in wheels if w.startswith("wheel_") and f"{w}_speed_rad_s" in sig]
+    power = sum(sig[f"{w}_torque_nm"][half] * sig[f"{w}_speed_rad_s"][half] for w in wheels)
+    asked = 2.0 * speed / track
+    return {
+        "event": "turn",
+        "radius_m": v / abs(yaw_rate) if abs(yaw_rate) > 1e-6 else None,
+        "commanded_radius_m": 0.5 * track,
+        "yaw_rate_ratio": yaw_rate / asked,
+        "speed_m_s": v,
+        "power_kw": float(np.mean(power)) / 1000.0,
+        "go": bool(
+            yaw_rate >= TURN_YAW_FRACTION * asked and v <= TURN_RADIUS_TRACKS * track * yaw_rate
+        ),
+    }
 
 
 class _PathHold:
