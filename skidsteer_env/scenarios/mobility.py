@@ -176,6 +176,32 @@ def place_on_plane(s: Simulator, speed: float, yaw: float = 0.0) -> None:
     s.tires.reset()
 
 
+def drive_on_plane(
+    vehicle: VehicleConfig,
+    soil_name: str,
+    plane: tuple[float, float],
+    speed: float,
+    duration: float,
+    controller: DriveCommand | Any,
+    sim: SimConfig | None = None,
+    strength: float = 1.0,
+) -> tuple[Any, dict, float]:
+    """Start the vehicle at ``speed`` on a plane ``(rising towards heading rad, slope deg)`` of
+    ``soil_name`` and drive it with ``controller`` (a command, or a function of the simulator
+    called every 5 substeps) for ``duration`` s or until it overturns: ``(signals, energy,
+    largest tilt from the plane in deg)``."""
+    s = make_slope_simulator(vehicle, soil_name, plane[0], plane[1], sim or SimConfig(), strength)
+    try:
+        place_on_plane(s, speed)
+        s.start_recording()
+        tilt = _Tilt()
+        s.run(duration, controller, control_every=5, stop=HealthGuard(tilt))
+        check_state(s)
+        return s.signals(), s.energy(), tilt.max_deg
+    finally:
+        s.close()
+
+
 def climb(
     vehicle: VehicleConfig,
     soil_name: str,
@@ -187,20 +213,13 @@ def climb(
 ) -> dict[str, Any]:
     """Up a plane of ``slope_deg`` at ``speed`` (m/s) for ``duration`` s: speed made good,
     GO/NO-GO, what limited it, energy per km (module docstring)."""
-    s = make_slope_simulator(vehicle, soil_name, 0.0, slope_deg, sim or SimConfig(), strength)
-    try:
-        place_on_plane(s, speed)
-        s.start_recording()
-        wheel = speed / s.cfg.tire.radius
-        tilt = _Tilt()
-        s.run(duration, DriveCommand.speeds(wheel, wheel), stop=HealthGuard(tilt))
-        check_state(s)
-        sig = s.signals()
-        energy = s.energy()
-    finally:
-        s.close()
+    wheel = speed / vehicle.tire.radius
+    command = DriveCommand.speeds(wheel, wheel)
+    sig, energy, tilt = drive_on_plane(
+        vehicle, soil_name, (0.0, slope_deg), speed, duration, command, sim, strength
+    )
     along = _along(sig, 0.0, slope_deg)
-    return _reduce(sig, along, speed, energy, tilt.max_deg, wheel) | {"event": "climb"}
+    return _reduce(sig, along, speed, energy, tilt, wheel) | {"event": "climb"}
 
 
 def side_slope(
@@ -214,23 +233,13 @@ def side_slope(
 ) -> dict[str, Any]:
     """Across a plane of ``slope_deg`` (rising to the vehicle's left) at ``speed`` (m/s) for
     ``duration`` s, holding a straight path: speed made good, drift, GO/NO-GO."""
-    s = make_slope_simulator(
-        vehicle, soil_name, 0.5 * math.pi, slope_deg, sim or SimConfig(), strength
+    wheel = speed / vehicle.tire.radius
+    hold = _PathHold(wheel, speed, vehicle)
+    sig, energy, tilt = drive_on_plane(
+        vehicle, soil_name, (0.5 * math.pi, slope_deg), speed, duration, hold, sim, strength
     )
-    try:
-        place_on_plane(s, speed)
-        s.start_recording()
-        hold = _PathHold(speed / s.cfg.tire.radius, speed, s.cfg)
-        tilt = _Tilt()
-        s.run(duration, hold, control_every=5, stop=HealthGuard(tilt))
-        check_state(s)
-        sig = s.signals()
-        energy = s.energy()
-    finally:
-        s.close()
-    along = _along(sig, 0.0, 0.0)
     drift = float(np.max(np.abs(sig["y_m"] - sig["y_m"][0])))
-    out = _reduce(sig, along, speed, energy, tilt.max_deg, speed / vehicle.tire.radius)
+    out = _reduce(sig, _along(sig, 0.0, 0.0), speed, energy, tilt, wheel)
     out["drift_m"] = drift
     out["go"] = bool(out["go"] and drift <= SIDE_DRIFT_M)
     return out | {"event": "side-slope"}
@@ -251,16 +260,10 @@ def turn(
     spin), means over the last half. GO when the radius is at most :data:`TURN_RADIUS_TRACKS`
     tracks and the yaw rate at least :data:`TURN_YAW_FRACTION` of the commanded one (it keeps
     turning rather than digging in)."""
-    s = make_slope_simulator(vehicle, soil_name, 0.0, 0.0, sim or SimConfig(), strength)
-    try:
-        place_on_plane(s, speed)
-        s.start_recording()
-        outer = 2.0 * speed / s.cfg.tire.radius
-        s.run(duration, DriveCommand.speeds(0.0, outer), stop=HealthGuard())
-        check_state(s)
-        sig = s.signals()
-    finally:
-        s.close()
+    command = DriveCommand.speeds(0.0, 2.0 * speed / vehicle.tire.radius)
+    sig, _, _ = drive_on_plane(
+        vehicle, soil_name, (0.0, 0.0), speed, duration, command, sim, strength
+    )
     t = sig["time_s"]
     half = t >= t[0] + 0.5 * (t[-1] - t[0])
     track = 2.0 * abs(vehicle.roadarms["LF"].pivot[1])
