@@ -118,7 +118,8 @@ def test_soil_draws_follow_the_seed_and_stay_in_range():
 def test_cells_have_stable_ids_and_each_variant_its_vehicle():
     variants = [Variant("base", "prototype"), Variant("heavy", "prototype", ("chassis.mass=9000",))]
     cells = expand(variants, ["clay", "asphalt"], [0.0, 10.0], draws=2, seed=1)
-    assert len(cells) == 2 * 2 * 2 * 2 and len({c.id for c in cells}) == len(cells)
+    # clay: 2 draws x 2 slopes; asphalt is not drawn: 2 slopes; per variant
+    assert len(cells) == 2 * (2 * 2 + 2) and len({c.id for c in cells}) == len(cells)
     again = expand(variants, ["clay", "asphalt"], [0.0, 10.0], draws=2, seed=1)
     assert [c.id for c in cells] == [c.id for c in again]
     masses = {c.coords["variant"]: c.spec["vehicle"]["chassis"]["mass"] for c in cells}

@@ -8,7 +8,8 @@ effect's parameters), drawn log-uniformly in [1/:data:`STRENGTH_SPREAD`,
 factor of 2-5 by which Wong (*Theory of Ground Vehicles*, ch. 2) reports the moduli of one soil
 varying with its moisture content. The draw depends only on the seed, the soil's name and the
 draw number, so a soil keeps its draws whatever else is in the map, and every slope of a
-(soil, draw) sees the same soil. Hard soils have no Bekker parameters and are not drawn.
+(soil, draw) sees the same soil. Hard soils have no Bekker parameters: they are not drawn and get one
+cell per slope.
 """
 
 from __future__ import annotations
@@ -128,7 +129,7 @@ def expand(
         vehicle = load_vehicle(variant.vehicle, list(variant.overrides)).model_dump(mode="json")
         for soil in soils:
             hard = get_soil(soil_name(soil)).kind == "hard"
-            for draw in range(max(draws, 1)):
+            for draw in range(1 if hard else max(draws, 1)):  # hard soils are not drawn
                 f = strength(seed, soil, draw, draws, hard)
                 for slope in slopes:
                     coords = {"variant": variant.name, "soil": soil, "slope_deg": slope}

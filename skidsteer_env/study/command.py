@@ -97,7 +97,7 @@ def interrupted(exc: KeyboardInterrupt, out: Any) -> int:
     kept = RunStore(out).finished_count()
     print(
         f"\ninterrupted ({signal.Signals(signum).name}): the workers are stopped; {kept} "
-        f"finished runs are kept in {out}/runs; the same command resumes the study",
+        f"finished runs are kept in {out}/runs; the same command resumes",
         file=sys.stderr,
     )
     return 128 + signum
