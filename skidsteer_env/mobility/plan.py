@@ -8,8 +8,8 @@ effect's parameters), drawn log-uniformly in [1/:data:`STRENGTH_SPREAD`,
 factor of 2-5 by which Wong (*Theory of Ground Vehicles*, ch. 2) reports the moduli of one soil
 varying with its moisture content. The draw depends only on the seed, the soil's name and the
 draw number, so a soil keeps its draws whatever else is in the map, and every slope of a
-(soil, draw) sees the same soil. Hard soils have no Bekker parameters: they are not drawn and get one
-cell per slope.
+(soil, draw) sees the same soil. Hard soils have no Bekker parameters: they are not drawn and
+get one cell per slope.
 """
 
 from __future__ import annotations
