@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 
 from skidsteer_env.cli.common import (
-    _whole_number,
     add_jobs,
     add_seed,
     add_vehicle,
@@ -49,7 +48,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _draws(text: str) -> int:
-    return _whole_number(text, 0, 1000, "a whole number of draws in [0, 1000]")
+    """``--soil-uncertainty``: a whole number of draws in [0, 1000]."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= value <= 1000:
+        raise argparse.ArgumentTypeError(f"{text} is not allowed: a number of draws in [0, 1000]")
+    return value
 
 
 def _mobility(args: argparse.Namespace) -> int:
