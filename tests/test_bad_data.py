@@ -109,6 +109,19 @@ def test_calibrate_and_discover_refuse_a_test_with_nothing_measured(argv, tmp_pa
     assert not out.exists()
 
 
+def test_calibrate_refuses_a_parameter_the_test_itself_sets(tmp_path, capsys):
+    """The test's overrides are its conditions, applied over every trial value: a parameter
+    they set cannot move, and a fit of it would report a value with no error at all."""
+    override = "chassis.mass"
+    folder = _test(tmp_path / "test", _csv(*GOOD_ROWS), SPEC | {"overrides": {override: 7440.0}})
+    out = tmp_path / "out"
+    code = main(["calibrate", "--measured", str(folder), "--params", "chassis.mass=6000:11000",
+                 "--out", str(out)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "test.yaml" in err and f"overrides.{override}" in err, err
+    assert not out.exists()
+
+
 @pytest.mark.parametrize(
     ("interrupt", "code"),
     [(KeyboardInterrupt(), 130), (Interrupted(signal.SIGTERM), 143)],

@@ -89,3 +89,22 @@ def test_tests_that_agree_give_a_statistical_interval_around_the_truth(tmp_path)
     lo, hi = cal.interval["chassis.mass"]
     assert lo <= 8300.0 <= hi
     assert hi - lo < 400.0  # an interval, not the whole bound box
+
+
+def test_a_parameter_the_residuals_do_not_change_has_no_standard_error_of_zero():
+    """A zero sensitivity carries no information: its error is infinite, not the 0 a
+    pseudo-inverse gives, while a determined parameter beside it keeps its finite error."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from skidsteer_env.measured.calibrate import Parameter, _uncertainty
+
+    rng = np.random.default_rng(3)
+    jac = np.column_stack([rng.normal(size=200), np.zeros(200)])
+    fit = SimpleNamespace(jac=jac, residual=rng.normal(size=200), u=np.array([0.5, 0.5]))
+    model = SimpleNamespace(effective_samples=lambda res: float(len(res)))
+    params = [Parameter("chassis.mass", 6000.0, 11000.0), Parameter("tire.radius", 0.4, 0.6)]
+    stderr, _, _ = _uncertainty(params, fit, model)
+    assert np.isfinite(stderr["chassis.mass"]) and stderr["chassis.mass"] > 0.0
+    assert stderr["tire.radius"] == float("inf")

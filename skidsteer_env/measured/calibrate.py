@@ -469,6 +469,7 @@ def calibrate(
     """Fit ``params`` to ``tests`` (module docstring); the first test's vehicle unless
     ``vehicle`` is given, with ``overrides``."""
     started = clock.perf_counter()
+    _check_not_set_by_tests(tests, params)
     base = base_vehicle(tests[0], vehicle, overrides)
     u0 = start_values(params, base)
     pool = ProcessPoolExecutor(max_workers=jobs) if jobs > 1 else None  # each its own PyBullet
@@ -620,8 +621,23 @@ def _structure(model: ResidualModel, res: np.ndarray, after) -> dict[str, list[d
     return out
 
 
+def _check_not_set_by_tests(tests: Sequence[MeasuredTest], params: list[Parameter]) -> None:
+    """Refuse a parameter a test's own ``overrides`` set (or a section holding it): the test's
+    conditions are applied on top of every trial value, so the fit could not move it."""
+    for test in tests:
+        for key in test.spec.overrides or {}:
+            for p in params:
+                if p.key == key or p.key.startswith(key + ".") or key.startswith(p.key + "."):
+                    raise ConfigError(
+                        str(test.folder / "test.yaml"), f"overrides.{key}",
+                        f"sets {p.key}, the parameter being calibrated: the fit could not move it",
+                        "calibrate a parameter the tests do not set, or drop it from overrides",
+                    )  # fmt: skip
+
+
 def _uncertainty(params: list[Parameter], result: Fit, model: ResidualModel):
-    """Standard errors and correlations in parameter units (module docstring)."""
+    """Standard errors and correlations in parameter units (module docstring); a parameter the
+    residuals do not change at all (a zero column of the Jacobian) is not determined: inf."""
     jac, res = result.jac, result.residual
     n, p = jac.shape
     n_eff = model.effective_samples(res)
@@ -630,6 +646,7 @@ def _uncertainty(params: list[Parameter], result: Fit, model: ResidualModel):
     scale = np.array([q.slope(v) for q, v in zip(params, result.u, strict=True)])
     cov = cov_u * np.outer(scale, scale)
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    sd[~np.any(jac != 0.0, axis=0)] = math.inf
     stderr = {q.key: float(s) for q, s in zip(params, sd, strict=True)}
     corr = {}
     for i, a in enumerate(params):
