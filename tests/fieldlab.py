@@ -9,7 +9,8 @@ effects implemented here, in forms that share no code and no force law with
 * ``rolling_resistance`` (c, -): a force ``-c F_z tanh(v_x / 0.1 m/s)`` per wheel along the
   wheel's heading in the ground plane, applied with ``pb.applyExternalForce`` at the wheel
   centre (a drag on the hub: at the contact point the tire's own friction would cancel it; the
-  effect library uses a moment about each axle);
+  effect library's ``rolling_resistance`` is a moment about each axle, or a force through it by
+  its ``travel_share``, each applied through the model's own loads);
 * ``drive_friction`` (T, N m): a Coulomb torque ``-T tanh(w / 0.5 rad/s)`` on each wheel about
   its axle with the reaction ``+T`` on its roadarm, ``pb.applyExternalTorque`` (the library
   uses joint torques);
