@@ -20,8 +20,6 @@ calls.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
@@ -29,7 +27,7 @@ from skidsteer_env.elements.base import ForceElement
 from skidsteer_env.elements.loads import Loads, assemble
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.energy import EnergyLedger, close_step, open_step
-from skidsteer_env.kernel import kernel
+from skidsteer_env.kernel import entry_point, kernel
 from skidsteer_env.power.kernels import power_step
 from skidsteer_env.vehicle.aero import AeroDrag, drag_kernel
 from skidsteer_env.vehicle.drive import DriveRequest, _speed_pi
@@ -102,7 +100,7 @@ class CoreStep:
             self._new_command(st)
         power = drivetrain.power
         factors = power.motors._factors(st.dt) if power is not None else (0.0, 0.0)
-        if self.tires.soil is not self._soil:
+        if self.tires.soil is not self._soil:  # new soil tables, a new type: dispatch again
             self._soil, self._call, self._fixed = self.tires.soil, core_kernel, self._buffers()
             self._args = None
         if self._args is None or factors != self._factors:
@@ -110,7 +108,7 @@ class CoreStep:
         args = self._args[close]
         self._call(*args)
         if self._call is core_kernel:
-            self._call = _entry_point(core_kernel, args)
+            self._call = entry_point(core_kernel, args)
         if power is not None:
             power._out = self.power_out
             power.time_s += st.dt
@@ -154,18 +152,6 @@ class CoreStep:
             self._left, self._right = float(left), float(right)  # the kernel's argument types
         else:
             self.torque_request[:] = fixed
-
-
-def _entry_point(dispatcher: Any, args: tuple) -> Callable:
-    """The compiled function ``dispatcher`` runs for ``args``, called without its dispatch.
-
-    numba's dispatcher types every argument at every call, and a structured array goes through
-    its Python ``typeof`` (~0.3 us each; the core kernel takes a dozen). The arguments of one
-    simulator keep their types, all but the tires' soil tables (a tuple that
-    :meth:`Tires.set_soil_tables` replaces), whose change sends the next call back through the
-    dispatcher; so the kernel is looked up once per soil and called directly."""
-    signature = tuple(dispatcher.typeof_pyval(a) for a in args)
-    return dispatcher.overloads[signature].entry_point
 
 
 @kernel

@@ -93,3 +93,32 @@ def kernel(func: Callable | None = None, **options: Any) -> Any:
     if func is None:
         return njit(**options)
     return njit(**options)(func)
+
+
+def entry_point(dispatcher: Any, args: tuple) -> Callable:
+    """The compiled function ``dispatcher`` runs for ``args`` (compiled or loaded already),
+    called without its dispatch.
+
+    numba's dispatcher types every argument at every call, and a structured array goes through
+    its Python ``typeof`` (~0.3 us each); a kernel called every substep with the same buffers
+    skips that by calling this. Its arguments must keep the types of ``args``: nothing checks
+    them any more."""
+    signature = tuple(dispatcher.typeof_pyval(a) for a in args)
+    return dispatcher.overloads[signature].entry_point
+
+
+class Direct:
+    """A kernel called again and again with arguments of unchanging types (a simulator's own
+    buffers, PyBullet's tuples of one body): the first :attr:`call` goes through numba's
+    dispatcher, later ones straight to the compiled function (:func:`entry_point`)."""
+
+    __slots__ = ("call", "dispatcher")
+
+    def __init__(self, dispatcher: Any) -> None:
+        self.dispatcher = dispatcher
+        self.call: Callable = self._first
+
+    def _first(self, *args: Any) -> Any:
+        result = self.dispatcher(*args)
+        self.call = entry_point(self.dispatcher, args)
+        return result

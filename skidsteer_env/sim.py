@@ -22,8 +22,6 @@ import math
 import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from itertools import chain
-from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -34,9 +32,10 @@ from skidsteer_env.config import SimConfig, VehicleConfig, load_vehicle, with_ov
 from skidsteer_env.core_step import CoreStep
 from skidsteer_env.elements.base import STAGES, Build, ForceElement
 from skidsteer_env.elements.loads import Loads
-from skidsteer_env.elements.state import N_QUERIED, SubstepState
+from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, open_step
 from skidsteer_env.errors import SkidSteerError
+from skidsteer_env.kernel import Direct
 from skidsteer_env.power.system import PowerSystem
 from skidsteer_env.recording import Recorder, SpoolRecorder
 from skidsteer_env.runfile.commands import CommandLog
@@ -46,14 +45,12 @@ from skidsteer_env.terrain.surface import Surface
 from skidsteer_env.vehicle.aero import AeroDrag
 from skidsteer_env.vehicle.drive import DriveCommand, DriveRequest
 from skidsteer_env.vehicle.drivetrain import Drivetrain
-from skidsteer_env.vehicle.kinematics import chain_geometry, wheel_kinematics
+from skidsteer_env.vehicle.kinematics import chain_geometry, query_kernel
 from skidsteer_env.vehicle.multibody import ChassisSplit, ShapeCache, VehicleBody, build_vehicle
 from skidsteer_env.vehicle.suspension import Suspension
 from skidsteer_env.vehicle.tire import Tires
 from skidsteer_env.wheels import WHEELS
 from skidsteer_env.worlds import HoldsWorld, connect, disconnect
-
-_JOINT_FIELDS = itemgetter(0, 1, 3)  # getJointStates: position, velocity, applied torque
 
 IDLE = DriveCommand()
 NO_GROUND, GEOMETRY, FULL = 0, 1, 2  # what a query refreshes of the ground under the wheels
@@ -175,6 +172,7 @@ class Simulator(HoldsWorld):
         self._wheels = list(body.wheel_joints)
         self.st = st = SubstepState(joint_names, self.dt)
         lengths = [cfg.roadarms[name].length for name in WHEELS]
+        self._read = Direct(query_kernel)
         self._chain = chain_geometry(
             body.pivots, body.cg, body.arm_dirs, lengths, np.arange(n), np.arange(n, 2 * n),
             body.on_front, 2 * n, body.axis_point,
@@ -423,20 +421,17 @@ class Simulator(HoldsWorld):
         com, quat = pb.getBasePositionAndOrientation(body, cid)
         self._prev_lin = self._lin
         self._lin, ang = pb.getBaseVelocity(body, cid)
-        st.chassis_flat[:N_QUERIED] = np.fromiter(chain(com, quat, self._lin, ang), float, 13)
         joints = pb.getJointStates(body, self._joints, cid)
-        # flattened straight from PyBullet's tuples (about half the cost of per-row tuples)
-        st.joints_flat[:] = np.fromiter(
-            chain.from_iterable(map(_JOINT_FIELDS, joints)), float, 3 * len(joints)
-        )
         # PyBullet keeps each link's world transform from before the last step until forward
         # kinematics runs; applyExternalForce maps world points and forces through it, so a
         # stale transform (a wheel spun by w dt since) puts every tire force in the wrong place.
         # One link's query with computeForwardKinematics=1 refreshes the whole body.
         pb.getLinkState(body, self._wheels[0], 0, 1, cid)  # computeForwardKinematics=1
-        # wheel centres and velocities from the chain's kinematics: what getLinkStates with
-        # computeForwardKinematics=1 returns, for a fraction of its cost
-        wheel_kinematics(st.chassis, st.joints, self._chain, st.wheels)
+        # PyBullet's tuples into the records, and the wheel centres and velocities from the
+        # chain's kinematics (what getLinkStates with computeForwardKinematics=1 returns, for a
+        # fraction of its cost), in one compiled call
+        self._read.call(com, quat, self._lin, ang, tuple(joints), st.chassis, st.joints,
+                        self._chain, st.wheels)  # fmt: skip
         if ground:
             x, y = st.centre_x, st.centre_y
             h, n = self.surface.height_and_normal(x, y)

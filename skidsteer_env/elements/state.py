@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from skidsteer_env.kernel import kernel
 from skidsteer_env.wheels import WHEELS
 
 F8 = np.float64
@@ -43,7 +44,6 @@ GROUND = np.dtype(
         ("soil_index", np.int64),
     ]
 )
-N_QUERIED = 13  # floats of the chassis record filled from PyBullet: com, quat, lin, ang
 
 
 class SubstepState:
@@ -60,9 +60,7 @@ class SubstepState:
         self.time = 0.0
         self.joint_names = joint_names
         self.chassis = np.zeros(1, dtype=CHASSIS)
-        self.chassis_flat = self.chassis.view(F8)
         self.joints = np.zeros(len(joint_names), dtype=JOINT)
-        self.joints_flat = self.joints.view(F8)
         self.wheels = np.zeros(n, dtype=WHEEL)
         self.ground = np.zeros(n, dtype=GROUND)
         self.ground["normal"][:, 2] = 1.0
@@ -91,3 +89,23 @@ class SubstepState:
     def joint(self, name: str) -> int:
         """Index of joint ``name`` (``arm_LF``, ``spin_RR``, or an effect's) in ``joints``."""
         return self.joint_names.index(name)
+
+
+@kernel
+def fill_records(com, quat, lin, ang, joint_states, chassis, joints):
+    """The chassis record's ``com``, ``quat``, ``lin`` and ``ang`` and each joint's position,
+    velocity and applied torque, from PyBullet's answers as they come: the tuples of
+    ``getBasePositionAndOrientation`` and ``getBaseVelocity``, and ``getJointStates``'s rows
+    (position, velocity, reaction forces, applied torque) as a tuple."""
+    c = chassis[0]
+    for k in range(3):
+        c.com[k] = com[k]
+        c.lin[k] = lin[k]
+        c.ang[k] = ang[k]
+    for k in range(4):
+        c.quat[k] = quat[k]
+    for j in range(len(joint_states)):
+        row, record = joint_states[j], joints[j]
+        record.position = row[0]
+        record.velocity = row[1]
+        record.applied_torque = row[3]

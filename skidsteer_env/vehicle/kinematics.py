@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from skidsteer_env.elements.state import fill_records
 from skidsteer_env.kernel import kernel
 
 CHAIN = np.dtype(
@@ -108,6 +109,14 @@ def wheel_kinematics(chassis, joints, chain, wheels):
         omega[1] = ang[1] + spin * ey1
         omega[2] = ang[2] + spin * ey2
         wh.axle[0], wh.axle[1], wh.axle[2] = ey0, ey1, ey2
+
+
+@kernel
+def query_kernel(com, quat, lin, ang, joint_states, chassis, joints, chain, wheels):
+    """:func:`~skidsteer_env.elements.state.fill_records` from PyBullet's answers, then
+    :func:`wheel_kinematics`: the simulator's read of a substep in one call."""
+    fill_records(com, quat, lin, ang, joint_states, chassis, joints)
+    wheel_kinematics(chassis, joints, chain, wheels)
 
 
 @kernel
