@@ -4,17 +4,18 @@ A vehicle whose only computing elements are the core ones (tires, suspension, dr
 drivetrain with or without the power system, air drag) has its per-substep chain run by
 :func:`core_kernel`, one numba call instead of one Python call per element and per kernel:
 
-    book the last step (energy.close_step) -> tires -> suspension -> wheel-torque request
-    (fixed torques or the per-wheel speed PI) -> drivetrain (power system step, brake split)
-    -> air drag -> sum the loads (elements.loads.assemble) -> keep them for the ledger
+    book the last step (the friction brakes' work, energy.close_step) -> tires ->
+    suspension -> wheel-torque request (fixed torques or the per-wheel speed PI) ->
+    drivetrain (power system step, brake split; have the brakes' capacities changed?) ->
+    air drag -> sum the loads (elements.loads.assemble) -> keep them for the ledger
     (energy.open_step)
 
 It calls the very kernels the elements call, in the same order, and writes the same buffers,
 so a run is bit for bit the run of the element loop (``tests/test_reference_runs.py``; the
 element loop stays the path of every vehicle with an effect that computes). What stays in
 Python is what talks to PyBullet or to Python objects: the command (read only when it changes),
-the friction brakes' motor settings (a call only when they change), and the loads' PyBullet
-calls.
+the friction brakes' motor settings (:meth:`Drivetrain.set_brakes`, only when they change), and
+the loads' PyBullet calls.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from skidsteer_env.kernel import entry_point, kernel
 from skidsteer_env.power.kernels import power_step
 from skidsteer_env.vehicle.aero import AeroDrag, drag_kernel
 from skidsteer_env.vehicle.drive import DriveRequest, _speed_pi
-from skidsteer_env.vehicle.drivetrain import Drivetrain
+from skidsteer_env.vehicle.drivetrain import Drivetrain, brake_work, brakes_held
 from skidsteer_env.vehicle.suspension import Suspension, suspension_kernel
 from skidsteer_env.vehicle.tire import Tires, tire_kernel
 from skidsteer_env.wheels import WHEELS
@@ -63,6 +64,8 @@ class CoreStep:
                 return None
         if any(kind not in found for kind in CORE[:4]):
             return None
+        if any(kind.overrides("after_step") for kind in found if kind is not Drivetrain):
+            return None  # the kernel books the drivetrain's after_step only
         return cls(found, st, loads, ledger)
 
     def __init__(self, found: dict, st: SubstepState, loads: Loads, ledger: EnergyLedger):
@@ -112,7 +115,9 @@ class CoreStep:
         if power is not None:
             power._out = self.power_out
             power.time_s += st.dt
-        drivetrain.set_brakes(self.friction, st)
+        if drivetrain.brake_flags[1]:  # new capacities for the brakes (a PyBullet call)
+            drivetrain.set_brakes(self.friction, st)
+        st.wheel_torque = drivetrain.torque
         st.tire, st.strut = self.tires.out, self.suspension.out
         st.torque_request = self.torque_request
 
@@ -127,7 +132,9 @@ class CoreStep:
             st.arm_angle, st.arm_rate, s.params, s.out, s.arm_torque,
             WHEELS.side, st.spin_rate, d.integral, d.kp, d.ki, d.max_torque, self.torque_request,
             power is not None, self.wanted, self.workspace, self.power_out, drivetrain._fade,
-            self.friction, drivetrain.torque,
+            self.friction, drivetrain.torque, drivetrain.brakes.capacity,
+            st.brake_torque_applied, drivetrain._spin_start, drivetrain.brake_flags,
+            drivetrain.brake_account.row,
             self.aero is not None, self.aero_k, self.aero_offset, self.aero_force,
             self.aero_point,
             loads.arm_joint, loads.spin_joint, loads.couple_parent, loads.parent_wheel,
@@ -162,12 +169,15 @@ def core_kernel(
     arm_angle, arm_rate, s_params, s_out, arm_torque,
     side, spin_rate, integral, kp, ki, limit, torque_request,
     has_power, wanted, ws, power_out, fade, friction, torque,
+    capacity, brake_applied, spin_start, brake_flags, brake_row,
     has_aero, aero_k, aero_offset, aero_force, aero_point,
     arm_joint, spin_joint, couple_parent, parent_wheel, joint_total, parent_total, parent_couple,
 ):  # fmt: skip
     """The core chain of one substep (module docstring), in the element loop's order; the
     torques asked of the power system go to the buffer ``wanted`` (6,), N m at the wheels."""
     if close:
+        if brake_flags[0]:  # (Drivetrain.after_step, before the loads' booking)
+            brake_work(capacity, brake_applied, spin_start, spin_rate, dt, ledger, brake_row)
         close_step(ledger, loads, joints, wheels, chassis, dt)
     tire_kernel(wheels, ground, t_params, soil, tread, t_out, t_scratch, t_force, t_point,
                 t_couple, dt)  # fmt: skip
@@ -192,6 +202,7 @@ def core_kernel(
         for i in range(n):
             friction[i] = brake[i]
             torque[i] = torque_request[i]
+    brakes_held(friction, capacity, spin_rate, spin_start, brake_flags)
     if has_aero:
         drag_kernel(chassis, aero_k, aero_offset, aero_force, aero_point)
     assemble(loads, arm_joint, spin_joint, couple_parent, parent_wheel, wheels, joint_total,

@@ -26,6 +26,7 @@ import pybullet as pb
 
 from skidsteer_env.elements.base import Build, ForceElement
 from skidsteer_env.elements.state import SubstepState
+from skidsteer_env.kernel import kernel
 from skidsteer_env.power.system import PowerSystem
 from skidsteer_env.wheels import WHEELS
 
@@ -43,14 +44,14 @@ class FrictionBrakes:
 
     def __init__(self, client: int, body: int, wheel_joints: list[int]) -> None:
         self.client, self.body, self.joints = client, body, wheel_joints
-        self.capacity = np.zeros(WHEELS.count)
+        self.capacity = np.zeros(WHEELS.count)  # N m, the capacities set last (kept in place)
         self.account = None
         self.ledger = None
         self.reset()
 
     def reset(self) -> None:
         self.active = False  # some brake has a capacity
-        self.capacity = np.full(WHEELS.count, -1.0)
+        self.capacity[:] = -1.0
         self._key = self.capacity.tobytes()
         self._released = False
         self.set(np.zeros(WHEELS.count))
@@ -66,7 +67,7 @@ class FrictionBrakes:
             return
         self._released = released
         self._key = key
-        self.capacity = capacity.copy()
+        self.capacity[:] = capacity
         self.active = not released
         pb.setJointMotorControlArray(
             self.body,
@@ -108,7 +109,17 @@ class Drivetrain(ForceElement):
         self.brake_account = build.account("brakes")
         self.ledger = build.ledger
         self._spin_start = np.zeros(WHEELS.count)
-        self._braked = False
+        # [0]: some brake held in the last step (its work is booked after it); [1]: the
+        # compiled core step found new capacities (skidsteer_env.core_step)
+        self.brake_flags = np.zeros(2, dtype=np.bool_)
+
+    @property
+    def _braked(self) -> bool:
+        return bool(self.brake_flags[0])
+
+    @_braked.setter
+    def _braked(self, value: bool) -> None:
+        self.brake_flags[0] = value
 
     def reset(self) -> None:
         self.brakes.reset()
@@ -141,7 +152,8 @@ class Drivetrain(ForceElement):
             self._spin_start[:] = st.spin_rate
 
     def after_step(self, st: SubstepState) -> None:
-        """Friction brake work of the last step: applied torque times mean wheel spin."""
+        """Friction brake work of the last step: applied torque times mean wheel spin (the
+        compiled core step books it with :func:`brake_work`)."""
         if not self._braked:
             return
         applied = self.brakes.applied(st)
@@ -179,3 +191,40 @@ def _side_means(row: dict[str, float]) -> None:
         for quantity in ("torque_nm", "speed_rad_s"):
             values = [row[f"motor_{w}_{quantity}"] for w in names]
             row[f"motor_{side}_mean_{quantity}"] = sum(values) / len(values)
+
+
+@kernel
+def brake_work(capacity, applied, spin_start, spin_rate, dt, ledger, row):
+    """:meth:`Drivetrain.after_step` compiled: the brakes' work over the last step (J), the
+    torque they applied (zero where they had no capacity) times the mean wheel spin, booked
+    under ledger ``row`` as :meth:`~skidsteer_env.energy.EnergyLedger.book` books it."""
+    power = 0.0  # summed in order, as numpy's dot of six does
+    for i in range(capacity.shape[0]):
+        torque = applied[i] if capacity[i] > 0.0 else 0.0
+        power += torque * (0.5 * (spin_start[i] + spin_rate[i]))
+    joules = power * dt
+    led = ledger[0]
+    led.work[row] += joules
+    if joules < 0.0:
+        led.negative[row] += joules
+
+
+@kernel
+def brakes_held(friction, capacity, spin_rate, spin_start, flags):
+    """After the core step's drivetrain: whether the friction brakes' new capacities
+    ``friction`` differ (bit for bit, as :meth:`FrictionBrakes.set` compares) from those set
+    (``flags[1]``; then :meth:`Drivetrain.set_brakes` sets them), and if not, what
+    :meth:`Drivetrain.set_brakes` would do: ``flags[0]`` whether some brake holds, and then the
+    wheel spin kept for the brakes' work."""
+    new, old = friction.view(np.int64), capacity.view(np.int64)
+    changed, held = False, False
+    for i in range(new.shape[0]):
+        changed = changed or new[i] != old[i]
+        held = held or old[i] != 0
+    flags[1] = changed
+    if changed:
+        return
+    flags[0] = held
+    if held:
+        for i in range(spin_rate.shape[0]):
+            spin_start[i] = spin_rate[i]
