@@ -204,7 +204,7 @@ class Simulator(HoldsWorld):
         # the core elements alone: their chain in one compiled call (skidsteer_env.core_step)
         self._core = CoreStep.of(self.elements, st, self.loads, self.ledger)
         self.log_every = max(1, round(1.0 / (self.sim_cfg.log_rate * self.dt)))
-        self._ground_h = self._ground_n = None  # read-only answers already in the record
+        self._ground_known = False  # a uniform surface's answer is in the ground record
 
     def close(self) -> None:
         """Disconnect this simulator's own PyBullet world (:mod:`skidsteer_env.worlds`)."""
@@ -253,6 +253,7 @@ class Simulator(HoldsWorld):
         pb.removeBody(self.ground, physicsClientId=self.client)
         self.terrain = as_terrain(terrain)
         self.surface = self.terrain.surface
+        self._ground_known = False
         self.ground = self.terrain.build_pybullet(self.client)
         strength = self.ground_model.soil_strength  # a new ground keeps the soil strength
         self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
@@ -434,13 +435,9 @@ class Simulator(HoldsWorld):
                         self._chain, st.wheels)  # fmt: skip
         if ground:
             x, y = st.centre_x, st.centre_y
-            h, n = self.surface.height_and_normal(x, y)
-            if not (h is self._ground_h and n is self._ground_n):
-                st.ground_height[:] = h
-                st.ground_normal[:] = n
-                # a flat plane answers with the same read-only arrays every time
-                constant = not (h.flags.writeable or n.flags.writeable)
-                self._ground_h, self._ground_n = (h, n) if constant else (None, None)
+            if not self._ground_known:
+                self.surface.fill_height_and_normal(x, y, st.ground_height, st.ground_normal)
+                self._ground_known = self.surface.uniform  # a flat plane answers once
             if ground == FULL:
                 self.ground_model.update(x, y)
                 self.terrain.follow(cid, com[0], com[1])
@@ -501,10 +498,7 @@ class Simulator(HoldsWorld):
             self.command_log.note(self.time, self.command)
         self._query(FULL)
         st, core = self.st, self._core
-        if core is not None:
-            if self.ledger.open:
-                for element in self._after:
-                    element.after_step(st)
+        if core is not None:  # (its kernel books the drivetrain's after_step)
             core.run(self.ledger.open)
             self.loads.push()
         else:

@@ -259,6 +259,15 @@ class HeightMapSurface(Surface):
         )  # fmt: skip
         return (h, n) if simple else (h.reshape(shape), n.reshape(shape + (3,)))
 
+    def fill_height_and_normal(
+        self, x: np.ndarray, y: np.ndarray, height: np.ndarray, normal: np.ndarray
+    ) -> None:
+        _height_normal_kernel(
+            self._flat, self._ncols, self._k, self._table, self.x0, self.y0,
+            self._inv_d[0], self._inv_d[1], self._upper[0], self._upper[1], x, y, height,
+            normal,
+        )  # fmt: skip
+
     def gradient(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Slopes (dh/dx, dh/dy), shape ``x.shape + (2,)`` (dimensionless)."""
         shape, r, inside = self._evaluate(x, y)

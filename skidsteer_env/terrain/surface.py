@@ -31,6 +31,7 @@ class Surface(ABC):
     """Height field z = h(x, y) with its upward unit normal."""
 
     name: str = "surface"
+    uniform: bool = False  # one height and normal everywhere (the simulator asks once)
 
     @abstractmethod
     def height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -43,6 +44,16 @@ class Surface(ABC):
     @abstractmethod
     def build_pybullet(self, client: int) -> int:
         """Create the collision (and visual) body in ``client``; return its body id."""
+
+    def fill_height_and_normal(
+        self, x: np.ndarray, y: np.ndarray, height: np.ndarray, normal: np.ndarray
+    ) -> None:
+        """:meth:`height_and_normal` at the points of the 1-D float arrays ``x``, ``y``,
+        written into ``height`` (N,) and ``normal`` (N, 3) (the simulator's query; views of any
+        strides)."""
+        h, n = self.height_and_normal(x, y)
+        height[:] = h
+        normal[:] = n
 
     def follow(self, client: int, x: float, y: float, recentre: bool = False) -> None:
         """Keep the PyBullet body of ``client`` under a vehicle at (x, y) m (a surface built in
@@ -78,6 +89,7 @@ class PlaneSurface(Surface):
         self._normal = n / np.linalg.norm(n)
         self._cache: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
         self.name = "flat" if self.grade == 0.0 else f"slope-{100 * self.grade:g}pct"
+        self.uniform = self.grade == 0.0
 
     @property
     def slope_angle_rad(self) -> float:
