@@ -20,7 +20,7 @@ torque is ideal and a lifted wheel spins up without limit (658 rad/s in ``accel`
 throttle, a wheelie), which is the model, not a numerical failure.
 
 It reads only ``sim.state`` (position, rpy, velocity_body, omega_body, arm_angle, wheel_speed)
-and the tire loads ``sim.tire_out.fz``.
+and the tire loads ``sim.tire_loads``.
 """
 
 from __future__ import annotations
@@ -38,20 +38,19 @@ MAX_RATE_RAD_S = 20.0
 MAX_ARM_ANGLE_RAD = 0.5 * math.pi
 MAX_LOAD_FACTOR = 20.0
 
-_NO_LOADS = np.zeros(1)
 _STATE_FIELDS = ("position", "rpy", "velocity_body", "omega_body", "arm_angle", "wheel_speed")
 
 
 def state_problem(sim: Any) -> str | None:
     """What is unphysical about the simulator's current state (a sentence), or None if nothing.
 
-    ``sim`` is a :class:`~skidsteer_env.sim.Simulator` (only ``state``, ``tire_out``, ``cfg``
-    and ``sim_cfg.gravity`` are read). A healthy state is told by one compiled check; only a
-    failing one is examined in Python for the sentence.
+    ``sim`` is a :class:`~skidsteer_env.sim.Simulator` (only ``state``, ``tire_loads`` and
+    ``static_wheel_load`` are read). A healthy state is told by one compiled check;
+    only a failing one is examined in Python for the sentence.
     """
     st = sim.state
-    fz = sim.tire_out.fz if sim.tire_out is not None else _NO_LOADS
-    static = sim.cfg.total_mass * sim.sim_cfg.gravity / len(st.wheel_speed)
+    fz = sim.tire_loads
+    static = sim.static_wheel_load
     if _healthy(
         st.position,
         st.rpy,

@@ -182,6 +182,7 @@ class Simulator(HoldsWorld):
             np.arange(n, 2 * n), parents, couple_parent,
         )  # fmt: skip
         self.ledger = EnergyLedger(len(self._joints), n)
+        self.static_wheel_load = cfg.total_mass * self.sim_cfg.gravity / n  # N, a wheel's share
         self.tires = Tires(cfg.tire)
         self.suspension = Suspension(cfg, body.arm_dirs)
         core: list[ForceElement] = [
@@ -454,6 +455,12 @@ class Simulator(HoldsWorld):
     def substep_state(self) -> SubstepState:
         """The named state the force elements read (:mod:`skidsteer_env.elements.state`)."""
         return self.st
+
+    @property
+    def tire_loads(self) -> np.ndarray:
+        """The tires' normal loads of the last substep, N (6,): ``tire_out.fz`` without the
+        record array's attribute lookup."""
+        return self.tires.fz
 
     @property
     def tire_out(self) -> np.recarray:

@@ -178,6 +178,7 @@ class Tires(ForceElement):
         self.scratch = np.zeros(n, dtype=TIRE_SCRATCH)
         self.soil = _NO_SOIL
         self.view = self.out.view(np.recarray)  # out.fz etc. for readers
+        self.fz = self.out["fz"]  # the normal loads, N (a view)
         self.force = self.point = self.couple = None
 
     def bind(self, build: Build) -> None:
