@@ -14,7 +14,7 @@ It calls the very kernels the elements call, in the same order, and writes the s
 so a run is bit for bit the run of the element loop (``tests/test_reference_runs.py``; the
 element loop stays the path of every vehicle with an effect that computes). What stays in
 Python is what talks to PyBullet or to Python objects: the command (read only when it changes),
-the friction brakes' motor settings (:meth:`Drivetrain.set_brakes`, only when they change), and
+the friction brakes' motor settings (:meth:`FrictionBrakes.push`, only when they change), and
 the loads' PyBullet calls.
 """
 
@@ -116,7 +116,7 @@ class CoreStep:
             power._out = self.power_out
             power.time_s += st.dt
         if drivetrain.brake_flags[1]:  # new capacities for the brakes (a PyBullet call)
-            drivetrain.set_brakes(self.friction, st)
+            drivetrain.brakes.push()
         st.wheel_torque = drivetrain.torque
         st.tire, st.strut = self.tires.out, self.suspension.out
         st.torque_request = self.torque_request

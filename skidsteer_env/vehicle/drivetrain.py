@@ -45,38 +45,35 @@ class FrictionBrakes:
     def __init__(self, client: int, body: int, wheel_joints: list[int]) -> None:
         self.client, self.body, self.joints = client, body, wheel_joints
         self.capacity = np.zeros(WHEELS.count)  # N m, the capacities set last (kept in place)
+        self._zeros, self._ones = [0.0] * len(wheel_joints), [1.0] * len(wheel_joints)
         self.account = None
         self.ledger = None
         self.reset()
 
     def reset(self) -> None:
-        self.active = False  # some brake has a capacity
-        self.capacity[:] = -1.0
-        self._key = self.capacity.tobytes()
-        self._released = False
+        self.capacity[:] = -1.0  # none set: the next set() tells PyBullet
         self.set(np.zeros(WHEELS.count))
+
+    @property
+    def active(self) -> bool:
+        """Some brake has a capacity (bit for bit other than all zeros)."""
+        return self.capacity.tobytes() != _RELEASED
 
     def set(self, capacity: np.ndarray) -> None:
         """Brake torque capacities (N m, >= 0) from now on (a cheap exact comparison first:
         it is called every substep)."""
-        key = capacity.tobytes()
-        if key == self._key:
+        if capacity.tobytes() == self.capacity.tobytes():
             return
-        released = key == _RELEASED
-        if released and self._released:
-            return
-        self._released = released
-        self._key = key
         self.capacity[:] = capacity
-        self.active = not released
+        self.push()
+
+    def push(self) -> None:
+        """Tell PyBullet the capacities :attr:`capacity` (velocity motors held at zero speed;
+        the arguments by position, as PyBullet's defaults: gain 1, no target positions)."""
         pb.setJointMotorControlArray(
-            self.body,
-            self.joints,
-            pb.VELOCITY_CONTROL,
-            targetVelocities=[0.0] * len(self.joints),
-            forces=capacity.tolist(),
-            physicsClientId=self.client,
-        )
+            self.body, self.joints, pb.VELOCITY_CONTROL, self._zeros, self._zeros,
+            self.capacity.tolist(), self._ones, self._ones, self.client,
+        )  # fmt: skip
 
     def applied(self, st: SubstepState) -> np.ndarray:
         """Torque (N m) the brakes applied in the last step (zero where they had no capacity:
@@ -211,19 +208,20 @@ def brake_work(capacity, applied, spin_start, spin_rate, dt, ledger, row):
 
 @kernel
 def brakes_held(friction, capacity, spin_rate, spin_start, flags):
-    """After the core step's drivetrain: whether the friction brakes' new capacities
-    ``friction`` differ (bit for bit, as :meth:`FrictionBrakes.set` compares) from those set
-    (``flags[1]``; then :meth:`Drivetrain.set_brakes` sets them), and if not, what
-    :meth:`Drivetrain.set_brakes` would do: ``flags[0]`` whether some brake holds, and then the
-    wheel spin kept for the brakes' work."""
+    """:meth:`Drivetrain.set_brakes` compiled, all but the PyBullet call: the friction brakes'
+    new capacities ``friction`` into ``capacity`` where they differ from it bit for bit (as
+    :meth:`FrictionBrakes.set` compares; ``flags[1]``: then :meth:`FrictionBrakes.push` tells
+    PyBullet), ``flags[0]`` whether some brake holds, and then the wheel spin kept for the
+    brakes' work."""
     new, old = friction.view(np.int64), capacity.view(np.int64)
     changed, held = False, False
     for i in range(new.shape[0]):
         changed = changed or new[i] != old[i]
-        held = held or old[i] != 0
+        held = held or new[i] != 0
     flags[1] = changed
     if changed:
-        return
+        for i in range(new.shape[0]):
+            capacity[i] = friction[i]
     flags[0] = held
     if held:
         for i in range(spin_rate.shape[0]):
