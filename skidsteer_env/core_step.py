@@ -138,7 +138,7 @@ class CoreStep:
             self.aero is not None, self.aero_k, self.aero_offset, self.aero_force,
             self.aero_point,
             loads.arm_joint, loads.spin_joint, loads.couple_parent, loads.parent_wheel,
-            loads.joint_total, loads.parent_total, loads.parent_couple,
+            loads.joint_total, loads.parent_total, loads.parent_couple, loads.pairs,
         )  # fmt: skip
 
     def _arguments(self, st: SubstepState, alpha: float, decay: float) -> tuple[tuple, tuple]:
@@ -172,6 +172,7 @@ def core_kernel(
     capacity, brake_applied, spin_start, brake_flags, brake_row,
     has_aero, aero_k, aero_offset, aero_force, aero_point,
     arm_joint, spin_joint, couple_parent, parent_wheel, joint_total, parent_total, parent_couple,
+    pairs,
 ):  # fmt: skip
     """The core chain of one substep (module docstring), in the element loop's order; the
     torques asked of the power system go to the buffer ``wanted`` (6,), N m at the wheels."""
@@ -206,7 +207,7 @@ def core_kernel(
     if has_aero:
         drag_kernel(chassis, aero_k, aero_offset, aero_force, aero_point)
     assemble(loads, arm_joint, spin_joint, couple_parent, parent_wheel, wheels, joint_total,
-             parent_total, parent_couple)  # fmt: skip
+             parent_total, parent_couple, pairs)  # fmt: skip
     open_step(ledger, loads, joints, wheels, chassis)
 
 

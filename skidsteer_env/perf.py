@@ -19,6 +19,7 @@ import numpy as np
 import pybullet as pb
 
 from skidsteer_env.config import SimConfig, load_vehicle
+from skidsteer_env.elements.loads import torque_joints
 from skidsteer_env.sim import Simulator
 from skidsteer_env.vehicle.drive import DriveCommand
 
@@ -40,9 +41,7 @@ def _bare_substeps(sim: Simulator, n: int) -> float:
         pb.getLinkState(body, wheels[0], 0, 1, cid)
         for link, force, point in zip(links, forces, points, strict=True):
             pb.applyExternalForce(body, link, force, point, pb.WORLD_FRAME, cid)
-        pb.setJointMotorControlArray(
-            body, joints, pb.TORQUE_CONTROL, forces=torques, physicsClientId=cid
-        )
+        torque_joints(body, joints, torques, cid)
         pb.stepSimulation(cid)
     return time.perf_counter() - start
 

@@ -93,8 +93,9 @@ class Loads:
             dtype=np.int64,
         )
         self._force_links: list[int] = []
-        self._forces = self.record["force"][0, :0]
-        self._points = self.record["point"][0, :0]
+        # each point force's (force, point) in one contiguous buffer: one tolist() for the calls
+        self.pairs = np.zeros((MAX_POINT_FORCES, 2, 3))
+        self._pairs = self.pairs[:0]
 
     # ------------------------------------------------------------------ slots (bind time)
     def joint_torques(self, account: int) -> np.ndarray:
@@ -119,8 +120,7 @@ class Loads:
         self.record["account"][0, start:stop] = account
         self.data["n_forces"] = stop
         self._force_links += [-1 if s == CHASSIS_SLOT else self.wheel_links[s] for s in slots]
-        self._forces = self.record["force"][0, :stop]
-        self._points = self.record["point"][0, :stop]
+        self._pairs = self.pairs[:stop]
         return self.record["force"][0, start:stop], self.record["point"][0, start:stop]
 
     def _use(self, account: int) -> None:
@@ -134,36 +134,44 @@ class Loads:
         give the couples' axes)."""
         assemble(self.record, self.arm_joint, self.spin_joint, self.couple_parent,
                  self.parent_wheel, wheels, self.joint_total, self.parent_total,
-                 self.parent_couple)  # fmt: skip
+                 self.parent_couple, self.pairs)  # fmt: skip
         self.push()
 
     def push(self) -> None:
         """The PyBullet calls of loads already summed (:func:`assemble`)."""
         body, cid = self.body, self.client
         apply_force, world = pb.applyExternalForce, pb.WORLD_FRAME
-        forces, points = self._forces.tolist(), self._points.tolist()
-        for link, force, point in zip(self._force_links, forces, points, strict=True):
+        for link, (force, point) in zip(self._force_links, self._pairs.tolist(), strict=True):
             apply_force(body, link, force, point, world, cid)
-        for p, link in enumerate(self.parent_links):
-            if self.parent_total[p] != 0.0:
-                couple = self.parent_couple[p].tolist()
-                pb.applyExternalTorque(body, link, couple, pb.WORLD_FRAME, cid)
-        pb.setJointMotorControlArray(
-            body,
-            self.joint_ids,
-            pb.TORQUE_CONTROL,
-            forces=self.joint_total.tolist(),
-            physicsClientId=cid,
-        )
+        totals, couples = self.parent_total.tolist(), self.parent_couple.tolist()
+        for link, total, couple in zip(self.parent_links, totals, couples, strict=True):
+            if total != 0.0:
+                pb.applyExternalTorque(body, link, couple, world, cid)
+        torque_joints(body, self.joint_ids, self.joint_total.tolist(), cid)
+
+
+def torque_joints(body: int, joints: list[int], torques: list[float], client: int) -> None:
+    """PyBullet's joint torques (N m) of ``body``, one per joint of ``joints``: its
+    ``setJointMotorControlArray`` in torque mode, the arguments by position (keywords cost
+    ~0.5 us a call; torque mode reads only the forces, so the same list fills the targets and
+    gains before them)."""
+    pb.setJointMotorControlArray(
+        body, joints, pb.TORQUE_CONTROL, torques, torques, torques, torques, torques, client
+    )
 
 
 @kernel
 def assemble(loads, arm_joint, spin_joint, couple_parent, parent_wheel, wheels, joint_total,
-             parent_total, parent_couple):  # fmt: skip
+             parent_total, parent_couple, pairs):  # fmt: skip
     """Sum every account's joint torques into ``joint_total`` and add the wheel couples: +M on
     the wheel's spin and roadarm joints, +M summed per parent link into ``parent_total`` and,
-    about the axle of the parent's wheels (``parent_wheel``), into ``parent_couple`` (P, 3)."""
+    about the axle of the parent's wheels (``parent_wheel``), into ``parent_couple`` (P, 3);
+    copy each point force and its point into ``pairs`` (K, 2, 3)."""
     d = loads[0]
+    for k in range(d.n_forces):
+        for c in range(3):
+            pairs[k, 0, c] = d.force[k, c]
+            pairs[k, 1, c] = d.point[k, c]
     rows = d.n_accounts
     for j in range(joint_total.shape[0]):
         acc = 0.0
