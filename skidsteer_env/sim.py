@@ -205,7 +205,7 @@ class Simulator(HoldsWorld):
         # the core elements alone: their chain in one compiled call (skidsteer_env.core_step)
         self._core = CoreStep.of(self.elements, st, self.loads, self.ledger)
         self.log_every = max(1, round(1.0 / (self.sim_cfg.log_rate * self.dt)))
-        self._ground_known = False  # a uniform surface's answer is in the ground record
+        self._ground_surface()
 
     def close(self) -> None:
         """Disconnect this simulator's own PyBullet world (:mod:`skidsteer_env.worlds`)."""
@@ -254,7 +254,7 @@ class Simulator(HoldsWorld):
         pb.removeBody(self.ground, physicsClientId=self.client)
         self.terrain = as_terrain(terrain)
         self.surface = self.terrain.surface
-        self._ground_known = False
+        self._ground_surface()
         self.ground = self.terrain.build_pybullet(self.client)
         strength = self.ground_model.soil_strength  # a new ground keeps the soil strength
         self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
@@ -268,6 +268,14 @@ class Simulator(HoldsWorld):
         if strength != self.ground_model.soil_strength:
             self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
             self._attach_ground()
+
+    def _ground_surface(self) -> None:
+        """The surface's query of the substep: its kernel called past numba's dispatch (the
+        arguments keep their types), or its method; a uniform surface's answer is kept."""
+        self._ground_known = False
+        found = self.surface.ground_kernel()
+        self._ground_call = None if found is None else Direct(found[0])
+        self._ground_args = () if found is None else found[1]
 
     def _attach_ground(self) -> None:
         """Point the tires at the ground model's soil tables and the ground model at the
@@ -436,7 +444,10 @@ class Simulator(HoldsWorld):
                         self._chain, st.wheels)  # fmt: skip
         if ground:
             x, y = st.centre_x, st.centre_y
-            if not self._ground_known:
+            if self._ground_call is not None:
+                self._ground_call.call(*self._ground_args, x, y, st.ground_height,
+                                       st.ground_normal)  # fmt: skip
+            elif not self._ground_known:
                 self.surface.fill_height_and_normal(x, y, st.ground_height, st.ground_normal)
                 self._ground_known = self.surface.uniform  # a flat plane answers once
             if ground == FULL:

@@ -262,11 +262,13 @@ class HeightMapSurface(Surface):
     def fill_height_and_normal(
         self, x: np.ndarray, y: np.ndarray, height: np.ndarray, normal: np.ndarray
     ) -> None:
-        _height_normal_kernel(
-            self._flat, self._ncols, self._k, self._table, self.x0, self.y0,
-            self._inv_d[0], self._inv_d[1], self._upper[0], self._upper[1], x, y, height,
-            normal,
-        )  # fmt: skip
+        kernel_, grid = self.ground_kernel()
+        kernel_(*grid, x, y, height, normal)
+
+    def ground_kernel(self) -> tuple[object, tuple]:
+        grid = (self._flat, self._ncols, self._k, self._table, self.x0, self.y0,
+                self._inv_d[0], self._inv_d[1], self._upper[0], self._upper[1])  # fmt: skip
+        return _height_normal_kernel, grid
 
     def gradient(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Slopes (dh/dx, dh/dy), shape ``x.shape + (2,)`` (dimensionless)."""

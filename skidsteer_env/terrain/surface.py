@@ -55,6 +55,12 @@ class Surface(ABC):
         height[:] = h
         normal[:] = n
 
+    def ground_kernel(self) -> tuple[object, tuple] | None:
+        """A compiled kernel and its leading arguments that, called with ``(*args, x, y,
+        height, normal)``, does what :meth:`fill_height_and_normal` does (the simulator then
+        calls it past numba's dispatch), or None."""
+        return None
+
     def follow(self, client: int, x: float, y: float, recentre: bool = False) -> None:
         """Keep the PyBullet body of ``client`` under a vehicle at (x, y) m (a surface built in
         tiles moves them; ``recentre``: as after a reset). Nothing for whole-surface bodies."""
