@@ -191,6 +191,22 @@ def test_default_time_step_is_converged():
         assert sa == pytest.approx(sb, rel=0.02)
 
 
+def test_a_new_ground_is_what_the_wheels_stand_on():
+    """A flat plane answers the wheels' query once per ground: after set_terrain the tires
+    stand on the new plane (its height under every wheel, the vehicle resting at ride height
+    over it), not on the answer kept from the old one."""
+    with Simulator("prototype") as sim:
+        sim.reset()
+        sim.run(0.1, DriveCommand())
+        assert np.all(sim.substep_state.ground_height == 0.0)
+        sim.set_terrain(PlaneSurface(z0=0.5))
+        sim.reset()
+        sim.run(0.5, DriveCommand())
+        assert np.all(sim.substep_state.ground_height == 0.5)
+        assert np.all(sim.tire_loads > 0.0)
+        assert abs(sim.state.velocity_body[2]) < 0.5  # resting on it, not falling through
+
+
 def test_wheel_kinematics_match_pybullet_link_states():
     """The chain kinematics the hot path uses agree with PyBullet's own forward kinematics while
     the vehicle rolls, pitches, yaws and works its suspension over rough ground."""
