@@ -4,24 +4,23 @@ A vehicle whose only computing elements are the core ones (tires, suspension, dr
 drivetrain with or without the power system, air drag) has its per-substep chain run by
 :func:`core_kernel`, one numba call instead of one Python call per element and per kernel:
 
-    book the last step (energy.close_step) -> tires -> suspension -> wheel-torque request
-    (fixed torques or the per-wheel speed PI) -> drivetrain (power system step, brake split)
-    -> air drag -> sum the loads (elements.loads.assemble) -> keep them for the ledger
+    book the last step (the friction brakes' work, energy.close_step) -> tires ->
+    suspension -> wheel-torque request (fixed torques or the per-wheel speed PI) ->
+    drivetrain (power system step, brake split; have the brakes' capacities changed?) ->
+    air drag -> sum the loads (elements.loads.assemble) -> keep them for the ledger
     (energy.open_step)
 
 It calls the very kernels the elements call, in the same order, and writes the same buffers,
 so a run is bit for bit the run of the element loop (``tests/test_reference_runs.py``; the
 element loop stays the path of every vehicle with an effect that computes). What stays in
 Python is what talks to PyBullet or to Python objects: the command (read only when it changes),
-the friction brakes' motor settings (a call only when they change), and the loads' PyBullet
-calls.
+the friction brakes' motor settings (:meth:`FrictionBrakes.push`, only when they change), and
+the loads' PyBullet calls.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
@@ -29,11 +28,11 @@ from skidsteer_env.elements.base import ForceElement
 from skidsteer_env.elements.loads import Loads, assemble
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.energy import EnergyLedger, close_step, open_step
-from skidsteer_env.kernel import kernel
+from skidsteer_env.kernel import entry_point, kernel
 from skidsteer_env.power.kernels import power_step
 from skidsteer_env.vehicle.aero import AeroDrag, drag_kernel
 from skidsteer_env.vehicle.drive import DriveRequest, _speed_pi
-from skidsteer_env.vehicle.drivetrain import Drivetrain
+from skidsteer_env.vehicle.drivetrain import Drivetrain, brake_work, brakes_held
 from skidsteer_env.vehicle.suspension import Suspension, suspension_kernel
 from skidsteer_env.vehicle.tire import Tires, tire_kernel
 from skidsteer_env.wheels import WHEELS
@@ -65,6 +64,8 @@ class CoreStep:
                 return None
         if any(kind not in found for kind in CORE[:4]):
             return None
+        if any(kind.overrides("after_step") for kind in found if kind is not Drivetrain):
+            return None  # the kernel books the drivetrain's after_step only
         return cls(found, st, loads, ledger)
 
     def __init__(self, found: dict, st: SubstepState, loads: Loads, ledger: EnergyLedger):
@@ -102,7 +103,7 @@ class CoreStep:
             self._new_command(st)
         power = drivetrain.power
         factors = power.motors._factors(st.dt) if power is not None else (0.0, 0.0)
-        if self.tires.soil is not self._soil:
+        if self.tires.soil is not self._soil:  # new soil tables, a new type: dispatch again
             self._soil, self._call, self._fixed = self.tires.soil, core_kernel, self._buffers()
             self._args = None
         if self._args is None or factors != self._factors:
@@ -110,11 +111,13 @@ class CoreStep:
         args = self._args[close]
         self._call(*args)
         if self._call is core_kernel:
-            self._call = _entry_point(core_kernel, args)
+            self._call = entry_point(core_kernel, args)
         if power is not None:
             power._out = self.power_out
             power.time_s += st.dt
-        drivetrain.set_brakes(self.friction, st)
+        if drivetrain.brake_flags[1]:  # new capacities for the brakes (a PyBullet call)
+            drivetrain.brakes.push()
+        st.wheel_torque = drivetrain.torque
         st.tire, st.strut = self.tires.out, self.suspension.out
         st.torque_request = self.torque_request
 
@@ -129,11 +132,13 @@ class CoreStep:
             st.arm_angle, st.arm_rate, s.params, s.out, s.arm_torque,
             WHEELS.side, st.spin_rate, d.integral, d.kp, d.ki, d.max_torque, self.torque_request,
             power is not None, self.wanted, self.workspace, self.power_out, drivetrain._fade,
-            self.friction, drivetrain.torque,
+            self.friction, drivetrain.torque, drivetrain.brakes.capacity,
+            st.brake_torque_applied, drivetrain._spin_start, drivetrain.brake_flags,
+            drivetrain.brake_account.row,
             self.aero is not None, self.aero_k, self.aero_offset, self.aero_force,
             self.aero_point,
             loads.arm_joint, loads.spin_joint, loads.couple_parent, loads.parent_wheel,
-            loads.joint_total, loads.parent_total, loads.parent_couple,
+            loads.joint_total, loads.parent_total, loads.parent_couple, loads.pairs,
         )  # fmt: skip
 
     def _arguments(self, st: SubstepState, alpha: float, decay: float) -> tuple[tuple, tuple]:
@@ -156,18 +161,6 @@ class CoreStep:
             self.torque_request[:] = fixed
 
 
-def _entry_point(dispatcher: Any, args: tuple) -> Callable:
-    """The compiled function ``dispatcher`` runs for ``args``, called without its dispatch.
-
-    numba's dispatcher types every argument at every call, and a structured array goes through
-    its Python ``typeof`` (~0.3 us each; the core kernel takes a dozen). The arguments of one
-    simulator keep their types, all but the tires' soil tables (a tuple that
-    :meth:`Tires.set_soil_tables` replaces), whose change sends the next call back through the
-    dispatcher; so the kernel is looked up once per soil and called directly."""
-    signature = tuple(dispatcher.typeof_pyval(a) for a in args)
-    return dispatcher.overloads[signature].entry_point
-
-
 @kernel
 def core_kernel(
     close, braking, brake, alpha, decay, speed_mode, left, right,
@@ -176,12 +169,16 @@ def core_kernel(
     arm_angle, arm_rate, s_params, s_out, arm_torque,
     side, spin_rate, integral, kp, ki, limit, torque_request,
     has_power, wanted, ws, power_out, fade, friction, torque,
+    capacity, brake_applied, spin_start, brake_flags, brake_row,
     has_aero, aero_k, aero_offset, aero_force, aero_point,
     arm_joint, spin_joint, couple_parent, parent_wheel, joint_total, parent_total, parent_couple,
+    pairs,
 ):  # fmt: skip
     """The core chain of one substep (module docstring), in the element loop's order; the
     torques asked of the power system go to the buffer ``wanted`` (6,), N m at the wheels."""
     if close:
+        if brake_flags[0]:  # (Drivetrain.after_step, before the loads' booking)
+            brake_work(capacity, brake_applied, spin_start, spin_rate, dt, ledger, brake_row)
         close_step(ledger, loads, joints, wheels, chassis, dt)
     tire_kernel(wheels, ground, t_params, soil, tread, t_out, t_scratch, t_force, t_point,
                 t_couple, dt)  # fmt: skip
@@ -206,10 +203,11 @@ def core_kernel(
         for i in range(n):
             friction[i] = brake[i]
             torque[i] = torque_request[i]
+    brakes_held(friction, capacity, spin_rate, spin_start, brake_flags)
     if has_aero:
         drag_kernel(chassis, aero_k, aero_offset, aero_force, aero_point)
     assemble(loads, arm_joint, spin_joint, couple_parent, parent_wheel, wheels, joint_total,
-             parent_total, parent_couple)  # fmt: skip
+             parent_total, parent_couple, pairs)  # fmt: skip
     open_step(ledger, loads, joints, wheels, chassis)
 
 

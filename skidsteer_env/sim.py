@@ -22,8 +22,6 @@ import math
 import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from itertools import chain
-from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -34,9 +32,10 @@ from skidsteer_env.config import SimConfig, VehicleConfig, load_vehicle, with_ov
 from skidsteer_env.core_step import CoreStep
 from skidsteer_env.elements.base import STAGES, Build, ForceElement
 from skidsteer_env.elements.loads import Loads
-from skidsteer_env.elements.state import N_QUERIED, SubstepState
+from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, open_step
 from skidsteer_env.errors import SkidSteerError
+from skidsteer_env.kernel import Direct
 from skidsteer_env.power.system import PowerSystem
 from skidsteer_env.recording import Recorder, SpoolRecorder
 from skidsteer_env.runfile.commands import CommandLog
@@ -46,14 +45,12 @@ from skidsteer_env.terrain.surface import Surface
 from skidsteer_env.vehicle.aero import AeroDrag
 from skidsteer_env.vehicle.drive import DriveCommand, DriveRequest
 from skidsteer_env.vehicle.drivetrain import Drivetrain
-from skidsteer_env.vehicle.kinematics import chain_geometry, wheel_kinematics
+from skidsteer_env.vehicle.kinematics import chain_geometry, query_kernel
 from skidsteer_env.vehicle.multibody import ChassisSplit, ShapeCache, VehicleBody, build_vehicle
 from skidsteer_env.vehicle.suspension import Suspension
 from skidsteer_env.vehicle.tire import Tires
 from skidsteer_env.wheels import WHEELS
 from skidsteer_env.worlds import HoldsWorld, connect, disconnect
-
-_JOINT_FIELDS = itemgetter(0, 1, 3)  # getJointStates: position, velocity, applied torque
 
 IDLE = DriveCommand()
 NO_GROUND, GEOMETRY, FULL = 0, 1, 2  # what a query refreshes of the ground under the wheels
@@ -175,6 +172,7 @@ class Simulator(HoldsWorld):
         self._wheels = list(body.wheel_joints)
         self.st = st = SubstepState(joint_names, self.dt)
         lengths = [cfg.roadarms[name].length for name in WHEELS]
+        self._read = Direct(query_kernel)
         self._chain = chain_geometry(
             body.pivots, body.cg, body.arm_dirs, lengths, np.arange(n), np.arange(n, 2 * n),
             body.on_front, 2 * n, body.axis_point,
@@ -184,6 +182,7 @@ class Simulator(HoldsWorld):
             np.arange(n, 2 * n), parents, couple_parent,
         )  # fmt: skip
         self.ledger = EnergyLedger(len(self._joints), n)
+        self.static_wheel_load = cfg.total_mass * self.sim_cfg.gravity / n  # N, a wheel's share
         self.tires = Tires(cfg.tire)
         self.suspension = Suspension(cfg, body.arm_dirs)
         core: list[ForceElement] = [
@@ -206,7 +205,7 @@ class Simulator(HoldsWorld):
         # the core elements alone: their chain in one compiled call (skidsteer_env.core_step)
         self._core = CoreStep.of(self.elements, st, self.loads, self.ledger)
         self.log_every = max(1, round(1.0 / (self.sim_cfg.log_rate * self.dt)))
-        self._ground_h = self._ground_n = None  # read-only answers already in the record
+        self._ground_surface()
 
     def close(self) -> None:
         """Disconnect this simulator's own PyBullet world (:mod:`skidsteer_env.worlds`)."""
@@ -255,6 +254,7 @@ class Simulator(HoldsWorld):
         pb.removeBody(self.ground, physicsClientId=self.client)
         self.terrain = as_terrain(terrain)
         self.surface = self.terrain.surface
+        self._ground_surface()
         self.ground = self.terrain.build_pybullet(self.client)
         strength = self.ground_model.soil_strength  # a new ground keeps the soil strength
         self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
@@ -268,6 +268,14 @@ class Simulator(HoldsWorld):
         if strength != self.ground_model.soil_strength:
             self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
             self._attach_ground()
+
+    def _ground_surface(self) -> None:
+        """The surface's query of the substep: its kernel called past numba's dispatch (the
+        arguments keep their types), or its method; a uniform surface's answer is kept."""
+        self._ground_known = False
+        found = self.surface.ground_kernel()
+        self._ground_call = None if found is None else Direct(found[0])
+        self._ground_args = () if found is None else found[1]
 
     def _attach_ground(self) -> None:
         """Point the tires at the ground model's soil tables and the ground model at the
@@ -423,29 +431,25 @@ class Simulator(HoldsWorld):
         com, quat = pb.getBasePositionAndOrientation(body, cid)
         self._prev_lin = self._lin
         self._lin, ang = pb.getBaseVelocity(body, cid)
-        st.chassis_flat[:N_QUERIED] = np.fromiter(chain(com, quat, self._lin, ang), float, 13)
         joints = pb.getJointStates(body, self._joints, cid)
-        # flattened straight from PyBullet's tuples (about half the cost of per-row tuples)
-        st.joints_flat[:] = np.fromiter(
-            chain.from_iterable(map(_JOINT_FIELDS, joints)), float, 3 * len(joints)
-        )
         # PyBullet keeps each link's world transform from before the last step until forward
         # kinematics runs; applyExternalForce maps world points and forces through it, so a
         # stale transform (a wheel spun by w dt since) puts every tire force in the wrong place.
         # One link's query with computeForwardKinematics=1 refreshes the whole body.
         pb.getLinkState(body, self._wheels[0], 0, 1, cid)  # computeForwardKinematics=1
-        # wheel centres and velocities from the chain's kinematics: what getLinkStates with
-        # computeForwardKinematics=1 returns, for a fraction of its cost
-        wheel_kinematics(st.chassis, st.joints, self._chain, st.wheels)
+        # PyBullet's tuples into the records, and the wheel centres and velocities from the
+        # chain's kinematics (what getLinkStates with computeForwardKinematics=1 returns, for a
+        # fraction of its cost), in one compiled call
+        self._read.call(com, quat, self._lin, ang, tuple(joints), st.chassis, st.joints,
+                        self._chain, st.wheels)  # fmt: skip
         if ground:
             x, y = st.centre_x, st.centre_y
-            h, n = self.surface.height_and_normal(x, y)
-            if not (h is self._ground_h and n is self._ground_n):
-                st.ground_height[:] = h
-                st.ground_normal[:] = n
-                # a flat plane answers with the same read-only arrays every time
-                constant = not (h.flags.writeable or n.flags.writeable)
-                self._ground_h, self._ground_n = (h, n) if constant else (None, None)
+            if self._ground_call is not None:
+                self._ground_call.call(*self._ground_args, x, y, st.ground_height,
+                                       st.ground_normal)  # fmt: skip
+            elif not self._ground_known:
+                self.surface.fill_height_and_normal(x, y, st.ground_height, st.ground_normal)
+                self._ground_known = self.surface.uniform  # a flat plane answers once
             if ground == FULL:
                 self.ground_model.update(x, y)
                 self.terrain.follow(cid, com[0], com[1])
@@ -462,6 +466,12 @@ class Simulator(HoldsWorld):
     def substep_state(self) -> SubstepState:
         """The named state the force elements read (:mod:`skidsteer_env.elements.state`)."""
         return self.st
+
+    @property
+    def tire_loads(self) -> np.ndarray:
+        """The tires' normal loads of the last substep, N (6,): ``tire_out.fz`` without the
+        record array's attribute lookup."""
+        return self.tires.fz
 
     @property
     def tire_out(self) -> np.recarray:
@@ -506,10 +516,7 @@ class Simulator(HoldsWorld):
             self.command_log.note(self.time, self.command)
         self._query(FULL)
         st, core = self.st, self._core
-        if core is not None:
-            if self.ledger.open:
-                for element in self._after:
-                    element.after_step(st)
+        if core is not None:  # (its kernel books the drivetrain's after_step)
             core.run(self.ledger.open)
             self.loads.push()
         else:

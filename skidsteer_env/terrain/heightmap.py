@@ -259,6 +259,17 @@ class HeightMapSurface(Surface):
         )  # fmt: skip
         return (h, n) if simple else (h.reshape(shape), n.reshape(shape + (3,)))
 
+    def fill_height_and_normal(
+        self, x: np.ndarray, y: np.ndarray, height: np.ndarray, normal: np.ndarray
+    ) -> None:
+        kernel_, grid = self.ground_kernel()
+        kernel_(*grid, x, y, height, normal)
+
+    def ground_kernel(self) -> tuple[object, tuple]:
+        grid = (self._flat, self._ncols, self._k, self._table, self.x0, self.y0,
+                self._inv_d[0], self._inv_d[1], self._upper[0], self._upper[1])  # fmt: skip
+        return _height_normal_kernel, grid
+
     def gradient(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Slopes (dh/dx, dh/dy), shape ``x.shape + (2,)`` (dimensionless)."""
         shape, r, inside = self._evaluate(x, y)
