@@ -7,7 +7,8 @@ import math
 from typing import Any
 
 # longest suffix first: ``_m_s`` before ``_s``, ``_kwh`` before ``_kw``
-UNITS = (("_m_s2", "m/s2"), ("_1_m", "1/m"), ("_m_s", "m/s"), ("_rad_s", "rad/s"),
+UNITS = (("_nm_s_per_rad", "N m s/rad"), ("_nm_per_rad", "N m/rad"), ("_nm_s", "N m s/rad"),
+         ("_m_s2", "m/s2"), ("_1_m", "1/m"), ("_m_s", "m/s"), ("_rad_s", "rad/s"),
          ("_kwh", "kWh"), ("_kw", "kW"), ("_nm", "N m"), ("_deg", "deg"), ("_pct", "%"),
          ("_kpa", "kPa"), ("_hz", "Hz"), ("_kg", "kg"), ("_m", "m"), ("_s", "s"), ("_l", "l"),
          ("_n", "N"), ("_w", "W"))  # fmt: skip

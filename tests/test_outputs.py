@@ -29,6 +29,9 @@ def test_units_come_from_the_key_longest_suffix_first():
     assert label_and_unit("mean_accel_m_s2") == ("mean accel", "m/s2")
     assert label_and_unit("completed") == ("completed", "")
     assert label_and_unit("engine_power_kw_maneuver") == ("engine power maneuver", "kW")
+    # the effect library's compound units (skidsteer effects): not "stiffness per rad" in N m
+    assert label_and_unit("stiffness_nm_per_rad") == ("stiffness", "N m/rad")
+    assert label_and_unit("viscous_nm_s") == ("viscous", "N m s/rad")
 
 
 def test_an_error_sets_the_digits_of_its_value():
