@@ -178,6 +178,24 @@ def test_a_name_whose_holdout_gap_grows_is_withdrawn_saying_so():
     assert any("rejected drive_efficiency" in line for line in found.summary())
 
 
+def test_a_holdout_the_name_does_not_change_cannot_withdraw_it_by_round_off():
+    """A chassis torsion named from a skid turn, a straight braking holdout: its holdout gap
+    'grows' in the ninth digit. The holdout does not see the effect, so it vetoes nothing."""
+    from skidsteer_env.measured.discover import Discovery, _veto
+
+    best = _candidates(["chassis_torsion"])[0]
+    best.holdout_sees = False
+    gap = {"train": {"before": 1.0, "after": 0.5},
+           "holdout": {"before": 0.01747, "after": 0.01747 + 1e-9}}  # fmt: skip
+    size = {"effects.chassis_torsion.size": 0.5}
+    found = Discovery("chassis_torsion", size, [], None, None, [], gap, {}, 0.0,
+                      verdict="named", confusion_set=["chassis_torsion"])  # fmt: skip
+    assert not _veto(found, best)
+    assert found.verdict == "named" and found.rejected == {}
+    best.holdout_sees = True  # one that sees it and grows is withdrawn (the test above)
+    assert _veto(found, best)
+
+
 def test_a_start_pose_offset_is_no_effect_a_candidate_that_drifts_towards_it_is_not_named():
     """A clean twin 2.5 sigma off in a pose channel for the whole run (its start pose): with the
     offset profiled out there is nothing to explain; counted as misfit, a candidate that drifts

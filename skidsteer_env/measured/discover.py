@@ -488,9 +488,11 @@ def discover(
 
 def _veto(result: Discovery, best: Candidate) -> bool:
     """Withdraw the name when the holdout's gap (the headline, :mod:`.compare`) grows with it,
-    whatever the deviance said: the report then names none and says why."""
+    whatever the deviance said: the report then names none and says why. A holdout the
+    effect's prediction does not visibly change (``holdout_sees``: a chassis torsion in a
+    straight braking) vetoes nothing: its gap moves by round-off only."""
     g = result.gap.get("holdout")
-    if g is None or g["after"] <= g["before"]:
+    if g is None or g["after"] <= g["before"] or not best.holdout_sees:
         return False
     best.status = "rejected"
     best.reason = f"the holdout gap grows with it, {g['before']:.4g} -> {g['after']:.4g}"
