@@ -65,6 +65,8 @@ def test_discover_names_the_effect_with_units_and_the_gap_in_per_cent():
     assert gap_text(2.0, 1.0) == "2.00 -> 1.00 (-50%)"
     assert sizes_text({"effects.lateral_scrub.factor": 0.94}) == "factor 0.940"
     assert sizes_text({"chassis.mass": 8000.0}) == "mass 8000 kg"  # the unit from the schema
+    torsion = {"effects.chassis_torsion.stiffness_nm_per_rad": 730621.0}
+    assert sizes_text(torsion) == "stiffness 730621 N m/rad"  # as the effect declares it
 
 
 def test_a_self_test_trial_line_holds_the_hidden_and_the_fitted_sizes():

@@ -162,10 +162,17 @@ def sizes_text(params: dict[str, float]) -> str:
 
 
 def unit_text(key: str) -> str:
-    """A parameter's unit from its name or the vehicle schema ('' when it has none)."""
+    """A parameter's unit: an effect's as its library declares it (``skidsteer effects``),
+    else from its name or the vehicle schema ('' when it has none)."""
+    from skidsteer_env.effects import describe
     from skidsteer_env.study.metrics import unit_of
 
-    unit = unit_of(key)
+    parts = key.split(".")
+    if len(parts) == 3 and parts[0] == "effects":
+        declared = describe().get(parts[1], {}).get("parameters", {}).get(parts[2])
+        unit = declared["unit"] if declared else unit_of(key)
+    else:
+        unit = unit_of(key)
     return "" if unit in ("-", "") else unit
 
 
