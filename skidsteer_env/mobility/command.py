@@ -47,6 +47,7 @@ def run_map(
     from skidsteer_env.mobility.cell import execute
     from skidsteer_env.study.progress import Progress
     from skidsteer_env.study.store import RunStore
+    from skidsteer_env.study.sweep import map_records
 
     t0 = time.perf_counter()
     store = RunStore(out)
@@ -55,18 +56,7 @@ def run_map(
     bar = Progress("mobility", len(cells[:limit]), done, 0, True)
     for c in todo:
         write_json(store.folder(c.id) / "spec.json", c.spec | {"coords": c.coords})
-    records: list[dict[str, Any]] = []
-
-    def on_record(record: dict[str, Any]) -> None:
-        store.write_record(record)
-        records.append(record)
-        bar.update(record)
-
-    try:
-        if todo:
-            backend.map([c.spec for c in todo], on_record, execute)
-    finally:
-        bar.close()
+    records = map_records(backend, [c.spec for c in todo], store, bar, execute)
     timing = {"backend": backend.name, "workers": getattr(backend, "jobs", None) or "cluster",
               "cells": len(cells), "cells_this_session": len(records),
               "execute_s": time.perf_counter() - t0,

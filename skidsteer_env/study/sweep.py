@@ -11,11 +11,18 @@ from typing import Any
 import pandas as pd
 
 from skidsteer_env.io import write_json
-from skidsteer_env.study.backends import LocalBackend, RayBackend, StudyError, make_backend
+from skidsteer_env.study.backends import (
+    LocalBackend,
+    RayBackend,
+    StudyError,
+    Task,
+    make_backend,
+)
 from skidsteer_env.study.plan import Plan, Run, expand
 from skidsteer_env.study.plots import write_plots
 from skidsteer_env.study.progress import Progress
 from skidsteer_env.study.report import write_report
+from skidsteer_env.study.runner import execute
 from skidsteer_env.study.schema import Study, load_study
 from skidsteer_env.study.store import RunStore
 from skidsteer_env.study.table import build_table, write_table
@@ -78,19 +85,8 @@ def _execute(
     bar = Progress(plan.study.name, len(earlier) + len(todo), len(earlier), failed, progress)
     for r in todo:
         store.write_spec(r)
-    records: list[dict[str, Any]] = []
     start_wall, start = time.time(), time.perf_counter()
-
-    def on_record(record: dict[str, Any]) -> None:
-        store.write_record(record)
-        records.append(record)
-        bar.update(record)
-
-    try:
-        if todo:
-            executor.map([r.spec for r in todo], on_record)
-    finally:
-        bar.close()
+    records = map_records(executor, [r.spec for r in todo], store, bar)
     return {
         "runs_this_session": len(records),
         "failed_this_session": sum(r["status"] != "ok" for r in records),
@@ -99,6 +95,25 @@ def _execute(
         "execute_ended_at": time.time(),
         "run_s_sum": sum(r["run_s"] for r in records),
     }
+
+
+def map_records(backend: LocalBackend | RayBackend, specs: list[dict[str, Any]], store: RunStore,
+                bar: Progress, task: Task = execute) -> list[dict[str, Any]]:  # fmt: skip
+    """Run ``task`` on ``specs``, each record written to ``store`` and shown on ``bar`` as it
+    arrives (the bar closed whatever happens): this session's records."""
+    records: list[dict[str, Any]] = []
+
+    def on_record(record: dict[str, Any]) -> None:
+        store.write_record(record)
+        records.append(record)
+        bar.update(record)
+
+    try:
+        if specs:
+            backend.map(specs, on_record, task)
+    finally:
+        bar.close()
+    return records
 
 
 def _finish(plan: Plan, store: RunStore, timing: dict[str, Any], t0: float) -> pd.DataFrame:
