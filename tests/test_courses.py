@@ -397,3 +397,30 @@ def test_built_terrain_is_kept_on_disk_keyed_by_the_file_content(tmp_path, monke
         m.setattr(course_module.Course, "_roughness_grid", no_build)
         with pytest.raises(AssertionError, match="built again"):
             load_course(path).terrain  # noqa: B018
+
+
+def test_procedural_id_loads_the_course_it_names():
+    from skidsteer_env.courses.procedural import parse_procedural_id, procedural_id
+
+    cid = procedural_id(2**32 + 3, 0.4, 350.0)
+    assert parse_procedural_id(cid) == (2**32 + 3, 0.4, 350.0)
+    by_id, direct = load_course(cid), random_course(2**32 + 3, 0.4, 350.0)
+    assert by_id.length_m == pytest.approx(direct.length_m, abs=1e-9)
+    assert np.array_equal(by_id.path.points, direct.path.points)
+
+
+@pytest.mark.parametrize(
+    "cid, key",
+    [("procedural:1", "course"), ("procedural:a:0.5", "course"), ("procedural:1:1.5", "difficulty"),
+     ("procedural:1:0.5:10", "length_m"), ("procedural:-3:0.5", "seed")],
+)  # fmt: skip
+def test_bad_procedural_id_is_refused_naming_the_part(cid, key):
+    with pytest.raises(ConfigError) as err:
+        load_course(cid)
+    assert err.value.key == key and cid in str(err.value)
+
+
+def test_held_out_and_validation_seeds_are_never_training_seeds():
+    from skidsteer_env.courses import procedural as p
+
+    assert p.TRAINING_SEED_END <= p.HELDOUT_SEED_BASE < p.VALIDATION_SEED_BASE

@@ -3,7 +3,9 @@
 Built-in ids are :data:`COURSE_IDS`; each is a YAML file synthesised by
 ``skidsteer_env.courses.synthesis`` (see that module and each file's ``notes`` for what is
 assumed). ``load_course`` also takes the path of a user course file with the same schema
-(``skidsteer_env.config.course``); a malformed file raises ConfigError naming the file and key.
+(``skidsteer_env.config.course``; a malformed file raises ConfigError naming the file and key)
+and a procedural course id, ``procedural:SEED:DIFFICULTY[:LENGTH_M]``
+(:func:`skidsteer_env.courses.procedural.parse_procedural_id`).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ COURSE_IDS: tuple[str, ...] = (
     "combination",
     "flat",
 )
+PROCEDURAL_PREFIX = "procedural:"
 
 
 def course_file(course_id: str) -> Path:
@@ -41,7 +44,12 @@ def course_path(id_or_path: str | os.PathLike) -> Path:
     path = Path(text)
     if path.suffix in (".yaml", ".yml") or path.exists():
         return path
-    raise ConfigError(text, "course", "no such course", ", ".join(COURSE_IDS) + " or a YAML path")
+    raise ConfigError(
+        text,
+        "course",
+        "no such course",
+        ", ".join(COURSE_IDS) + ", a YAML path or procedural:SEED:DIFFICULTY[:LENGTH_M]",
+    )
 
 
 def load_course(id_or_path: str | os.PathLike, grid_spacing_m: float | None = None) -> Course:
@@ -49,6 +57,12 @@ def load_course(id_or_path: str | os.PathLike, grid_spacing_m: float | None = No
 
     ``grid_spacing_m`` overrides the file's height-grid spacing (coarse grids for quick checks).
     """
+    text = os.fspath(id_or_path)
+    if text.startswith(PROCEDURAL_PREFIX):
+        from skidsteer_env.courses.procedural import parse_procedural_id, random_course
+
+        seed, difficulty, length = parse_procedural_id(text)
+        return random_course(seed, difficulty, length, grid_spacing_m=grid_spacing_m)
     return Course.from_file(course_path(id_or_path), grid_spacing_m=grid_spacing_m)
 
 

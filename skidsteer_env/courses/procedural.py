@@ -16,6 +16,14 @@ growing harder with ``difficulty`` in [0, 1]:
 The same (seed, difficulty, length) always gives the same course (NumPy ``default_rng`` seeded
 with them); stretches of path keep 30 m apart (no crossings). The numbers are training-
 distribution choices, not measurements. Built on the helpers of ``courses.synthesis``.
+
+A procedural course has the id ``procedural:SEED:DIFFICULTY[:LENGTH_M]`` (:func:`procedural_id`,
+loaded by ``courses.load_course``). Seeds fall in three disjoint ranges: the environment draws its
+training courses' seeds below :data:`TRAINING_SEED_END` (2**31 - 1); the validation split
+(checkpoint selection) starts at :data:`VALIDATION_SEED_BASE` and the held-out benchmark suite
+at :data:`HELDOUT_SEED_BASE`, both above every training seed, so a held-out course is never a
+training course. (The roughness surface's seed is the course seed modulo 2**31, so it can repeat
+a training course's surface; the path, profile, soils and features come from the full seed.)
 """
 
 from __future__ import annotations
@@ -41,6 +49,11 @@ SOIL_TIERS: dict[str, tuple[str, ...]] = {
     "soft": ("sandy-loam", "clay", "dry-sand", "lete-sand"),
 }
 CLEARANCE_M = 30.0
+TRAINING_SEED_END = 2**31 - 1  # the environment draws training seeds in [0, this)
+HELDOUT_SEED_BASE = 2**32  # the held-out suite's seeds: HELDOUT_SEED_BASE + k
+VALIDATION_SEED_BASE = 2**32 + 2**20  # the validation split's: VALIDATION_SEED_BASE + k
+DEFAULT_LENGTH_M = 300.0
+ID_PREFIX = "procedural:"
 MAX_ATTEMPTS = 200
 
 
@@ -169,3 +182,34 @@ def random_course(
         source=f"random_course(seed={seed}, difficulty={difficulty})",
         grid_spacing_m=grid_spacing_m,
     )
+
+
+def procedural_id(seed: int, difficulty: float, length_m: float = DEFAULT_LENGTH_M) -> str:
+    """The course id of ``random_course(seed, difficulty, length_m)``."""
+    return f"{ID_PREFIX}{int(seed)}:{float(difficulty):g}:{float(length_m):g}"
+
+
+def parse_procedural_id(course_id: str) -> tuple[int, float, float]:
+    """(seed, difficulty, length m) of ``procedural:SEED:DIFFICULTY[:LENGTH_M]``; a ConfigError
+    naming the id and the part that is wrong."""
+    from skidsteer_env.errors import ConfigError
+
+    parts = course_id[len(ID_PREFIX) :].split(":") if course_id.startswith(ID_PREFIX) else []
+    form = "procedural:SEED:DIFFICULTY[:LENGTH_M], e.g. procedural:7:0.5:300"
+    if len(parts) not in (2, 3):
+        raise ConfigError(course_id, "course", "not a procedural course id", form)
+    try:
+        seed = int(parts[0])
+        difficulty = float(parts[1])
+        length = float(parts[2]) if len(parts) == 3 else DEFAULT_LENGTH_M
+    except ValueError:
+        raise ConfigError(course_id, "course", "a part is not a number", form) from None
+    checks = (
+        ("seed", seed >= 0, "an integer >= 0"),
+        ("difficulty", 0.0 <= difficulty <= 1.0, "in [0, 1]"),
+        ("length_m", 50.0 <= length <= 20_000.0, "in [50, 20000] m"),
+    )
+    for key, ok, allowed in checks:
+        if not ok:
+            raise ConfigError(course_id, key, "out of range", allowed)
+    return seed, difficulty, length
