@@ -71,6 +71,8 @@ class BenchResult:
     comparison: pd.DataFrame
     weakness: pd.DataFrame
     gains: pd.DataFrame  # per-segment gains over the navigator
+    aggregates: pd.DataFrame  # rliable's median, IQM, mean, optimality gap of the composite
+    profiles: pd.DataFrame  # performance profiles of the composite
 
     def to_dict(self) -> dict[str, Any]:
         """Everything but the segments, for ``bench.json``."""
@@ -86,7 +88,8 @@ class BenchResult:
             "reference_medians": analysis.reference_medians(self.episodes),
             "scores": analysis.scores(self.episodes),
             "summary": _records(self.summary), "comparison": _records(self.comparison),
-            "weakness": _records(self.weakness), "episodes": _records(self.episodes),
+            "weakness": _records(self.weakness), "aggregates": _records(self.aggregates),
+            "episodes": _records(self.episodes),
         }  # fmt: skip
 
 
@@ -116,6 +119,7 @@ def bench(
         settings, run_metadata("prototype", None, command_line) | {"jobs": jobs}, episodes,
         segments, analysis.summary(episodes, settings.seed),
         analysis.comparison(episodes, settings.seed), table, gains,
+        analysis.aggregates(episodes, settings.seed), analysis.profiles(episodes, settings.seed),
     )  # fmt: skip
 
 

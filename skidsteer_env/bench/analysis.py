@@ -19,6 +19,7 @@ from skidsteer_env.bench import stats
 from skidsteer_env.bench.protocol import REFERENCE
 
 OVERALL = "overall"
+PROCEDURAL = "procedural"
 # (metric, over which episodes): "completed" figures are NaN for the others (left out)
 METRICS = {
     "success": "all", "time_s": "completed", "mean_speed_m_s": "completed",
@@ -58,19 +59,39 @@ def add_composite(episodes: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def group_of(course: str) -> str:
+    """The table row a course's episodes count under: its own id, or ``procedural`` for every
+    procedural course (a suite's cases are samples of one distribution, pooled)."""
+    return PROCEDURAL if course.startswith("procedural:") else course
+
+
+def strata(courses: list[str]) -> dict[str, list[list[str]]]:
+    """Per table row (each named course, ``procedural`` if any, ``overall``): its strata, each a
+    list of courses whose episodes are pooled. ``overall``: each named course a stratum, the
+    procedural courses one; every stratum weighs the same in a mean over strata."""
+    groups: dict[str, list[str]] = {}
+    for course in courses:
+        groups.setdefault(group_of(course), []).append(course)
+    rows = {group: [members] for group, members in groups.items()}
+    return rows | {OVERALL: list(groups.values())}
+
+
 def summary(episodes: pd.DataFrame, seed: int) -> pd.DataFrame:
-    """Per policy, course (and ``overall``: courses as strata, each weighing the same) and
-    metric: n, mean and IQM, each with its 95 % bootstrap interval."""
+    """Per policy, course (procedural courses pooled as ``procedural``; and ``overall``: the
+    strata of :func:`strata`, each weighing the same) and metric: n, mean and IQM, each with
+    its 95 % bootstrap interval."""
     rows = []
     for policy, g in episodes.groupby("policy", sort=False):
-        courses = list(dict.fromkeys(g.course))
-        for course in [*courses, OVERALL]:
-            parts = courses if course == OVERALL else [course]
+        for group, parts in strata(list(dict.fromkeys(g.course))).items():
             for metric in METRICS:
-                samples = [g[g.course == c][metric].to_numpy(float) for c in parts]
-                rows.append({"policy": policy, "course": course, "metric": metric}
-                            | _estimates(samples, seed, policy, course, metric))  # fmt: skip
+                samples = [_pooled(g, members, metric) for members in parts]
+                rows.append({"policy": policy, "course": group, "metric": metric}
+                            | _estimates(samples, seed, policy, group, metric))  # fmt: skip
     return pd.DataFrame(rows)
+
+
+def _pooled(g: pd.DataFrame, courses: list[str], metric: str) -> np.ndarray:
+    return g[g.course.isin(courses)][metric].to_numpy(float)
 
 
 def _estimates(samples: list[np.ndarray], seed: int, *key: str) -> dict[str, float]:
@@ -81,36 +102,53 @@ def _estimates(samples: list[np.ndarray], seed: int, *key: str) -> dict[str, flo
             "iqm_ci_high": q["ci_high"]}  # fmt: skip
 
 
-def paired_scores(episodes: pd.DataFrame, policy: str, course: str) -> tuple[np.ndarray, ...]:
-    """The composite scores of ``policy`` and of the navigator on ``course``, matched by
-    episode (the same seed)."""
+def paired_scores(
+    episodes: pd.DataFrame, policy: str, course: str, versus: str = REFERENCE
+) -> tuple[np.ndarray, ...]:
+    """The composite scores of ``policy`` and of ``versus`` on ``course``, matched by episode
+    (the same seed)."""
     g = episodes[episodes.course == course]
     p = g[g.policy == policy].set_index("episode").composite
-    r = g[g.policy == REFERENCE].set_index("episode").composite
+    r = g[g.policy == versus].set_index("episode").composite
     both = p.index.intersection(r.index)
     return p[both].to_numpy(float), r[both].to_numpy(float)
 
 
 def comparison(episodes: pd.DataFrame, seed: int) -> pd.DataFrame:
-    """Per policy (not the navigator) and course (and overall): the mean paired composite
-    difference policy - navigator and P(score_policy > score_nav), each with its interval."""
+    """Per policy (not the navigator), every other policy it is ``versus`` (the navigator
+    first) and course (procedural pooled, and overall, as :func:`summary`): the mean paired
+    composite difference policy - versus and P(score_policy > score_versus), each with its
+    interval."""
     if REFERENCE not in set(episodes.policy) or episodes.composite.isna().all():
         return pd.DataFrame()
+    policies = list(dict.fromkeys(episodes.policy))
+    courses = [c for c in dict.fromkeys(episodes.course) if _scored(episodes, c)]
     rows = []
-    for policy in dict.fromkeys(episodes.policy):
+    for policy in policies:
         if policy == REFERENCE:
             continue
-        courses = [c for c in dict.fromkeys(episodes.course) if _scored(episodes, c)]
-        for course in [*courses, OVERALL]:
-            parts = courses if course == OVERALL else [course]
-            pairs = [paired_scores(episodes, policy, c) for c in parts]
-            result = stats.paired_comparison(
-                [p for p, _ in pairs],
-                [r for _, r in pairs],
-                stats.rng_for(seed, policy, course, "paired"),
-            )
-            rows.append({"policy": policy, "course": course} | result)
+        for versus in [REFERENCE, *(q for q in policies if q not in (policy, REFERENCE))]:
+            for group, parts in strata(courses).items():
+                pairs = [_paired_pool(episodes, policy, members, versus) for members in parts]
+                result = stats.paired_comparison(
+                    [p for p, _ in pairs], [r for _, r in pairs],
+                    stats.rng_for(seed, policy, *_versus_key(versus), group, "paired"),
+                )  # fmt: skip
+                rows.append({"policy": policy, "versus": versus, "course": group} | result)
     return pd.DataFrame(rows)
+
+
+def _versus_key(versus: str) -> tuple[str, ...]:
+    """The interval's generator key part for ``versus`` (none for the navigator: its
+    intervals stay what they were before other policies were compared)."""
+    return () if versus == REFERENCE else (versus,)
+
+
+def _paired_pool(
+    episodes: pd.DataFrame, policy: str, courses: list[str], versus: str
+) -> tuple[np.ndarray, np.ndarray]:
+    pairs = [paired_scores(episodes, policy, c, versus) for c in courses]
+    return np.concatenate([p for p, _ in pairs]), np.concatenate([r for _, r in pairs])
 
 
 def _scored(episodes: pd.DataFrame, course: str) -> bool:
@@ -133,3 +171,37 @@ def scores(episodes: pd.DataFrame) -> dict[str, dict[str, dict[str, Any]]]:
 def _nanmean(values: pd.Series) -> float:
     v = values.to_numpy(float)
     return float(np.nanmean(v)) if np.isfinite(v).any() else math.nan
+
+
+def aggregates(episodes: pd.DataFrame, seed: int) -> pd.DataFrame:
+    """Per policy and course (procedural pooled, overall: every episode of the benchmark
+    pooled, each stratum resampled within itself): rliable's median, IQM, mean and
+    optimality gap of the composite with 95 % stratified bootstrap intervals."""
+    rows = []
+    for policy, g in episodes.groupby("policy", sort=False):
+        for group, parts in strata(list(dict.fromkeys(g.course))).items():
+            samples = [_pooled(g, members, "composite") for members in parts]
+            rng = stats.rng_for(seed, policy, group, "aggregates")
+            for name, est in stats.aggregate_intervals(samples, rng).items():
+                rows.append({"policy": policy, "course": group, "estimator": name} | est)
+    return pd.DataFrame(rows)
+
+
+def profiles(episodes: pd.DataFrame, seed: int) -> pd.DataFrame:
+    """Per policy, for ``overall`` (and ``procedural`` if any): the performance profile of
+    the composite, the fraction of episodes scoring above tau for tau in [-1, 1], with its
+    95 % stratified bootstrap band."""
+    rows = []
+    for policy, g in episodes.groupby("policy", sort=False):
+        groups = strata(list(dict.fromkeys(g.course)))
+        for group in [k for k in (OVERALL, PROCEDURAL) if k in groups]:
+            samples = [_pooled(g, members, "composite") for members in groups[group]]
+            if not any(np.isfinite(s).any() for s in samples):
+                continue
+            samples = [s[np.isfinite(s)] for s in samples]
+            rng = stats.rng_for(seed, policy, group, "profile")
+            frac, lo, hi = stats.performance_profile(samples, rng)
+            curve = zip(stats.PROFILE_TAUS, frac, lo, hi, strict=True)
+            rows += [{"policy": policy, "course": group, "tau": float(t), "fraction": float(f),
+                      "ci_low": float(a), "ci_high": float(b)} for t, f, a, b in curve]  # fmt: skip
+    return pd.DataFrame(rows)

@@ -9,7 +9,14 @@ from pathlib import Path
 import pandas as pd
 
 from skidsteer_env.bench import BenchResult, stats
-from skidsteer_env.bench.plots import label, metrics_figure, outcomes_figure, weakness_figure
+from skidsteer_env.bench.plots import (
+    intervals_figure,
+    label,
+    metrics_figure,
+    outcomes_figure,
+    profiles_figure,
+    weakness_figure,
+)
 from skidsteer_env.bench.protocol import REFERENCE
 from skidsteer_env.bench.weakness import condition_words
 from skidsteer_env.io import atomic_path, save_figure, write_json
@@ -26,7 +33,8 @@ def write_bench(result: BenchResult, out_dir: str | os.PathLike) -> Path:
     write_json(out / "bench.json", result.to_dict())
     tables = {"bench.csv": result.episodes, "summary.csv": result.summary,
               "comparison.csv": result.comparison, "weakness.csv": result.weakness,
-              "segments.csv": result.segments}  # fmt: skip
+              "segments.csv": result.segments, "aggregates.csv": result.aggregates,
+              "profiles.csv": result.profiles}  # fmt: skip
     for name, table in tables.items():
         with atomic_path(out / name) as tmp:
             table.to_csv(tmp, index=False)
@@ -36,6 +44,9 @@ def write_bench(result: BenchResult, out_dir: str | os.PathLike) -> Path:
     save_figure(outcomes_figure(result.episodes), out / "outcomes.png")
     if not result.weakness.empty:
         save_figure(weakness_figure(result.weakness, _episode_gains(result)), out / "weakness.png")
+    if not result.profiles.empty:
+        save_figure(intervals_figure(result.aggregates), out / "intervals.png")
+        save_figure(profiles_figure(result.profiles), out / "profiles.png")
     return out
 
 
@@ -56,18 +67,29 @@ def _ci(mean: float, lo: float, hi: float) -> str:
 def markdown(result: BenchResult) -> str:
     """The report: the summary (mean [95 % CI]), the comparison with the navigator and the
     weakness table."""
-    s = result.settings
-    parts = [
-        f"{s.episodes} episodes per policy and course (seed {s.seed}); mean [95 % CI]; "
-        "time, tracking and per-km figures over completed episodes.\n",
-        composite_text(result) + "\n",
-        _summary_md(result),
-    ]
+    parts = [_scope(result.settings), composite_text(result) + "\n", _summary_md(result)]
+    if not result.aggregates.empty:
+        parts.append(_aggregates_md(result.aggregates))
     if not result.comparison.empty:
         parts.append(_comparison_md(result.comparison))
     if not result.weakness.empty:
         parts.append(_weakness_md(result.weakness))
     return "\n".join(parts)
+
+
+def _scope(s) -> str:
+    """What ran: episodes per course (a suite's named courses and cases), the seed."""
+    counts = sorted({s.episodes_of(c) for c in s.courses})
+    episodes = "/".join(str(n) for n in counts)
+    what = f"suite {s.suite}: " if s.suite else ""
+    procedural = sum(c.startswith("procedural:") for c in s.courses)
+    pooled = (f"; the {procedural} procedural courses are pooled as 'procedural'"
+              if procedural else "")  # fmt: skip
+    return (
+        f"{what}{len(s.courses)} courses, {episodes} episodes per policy and course (seed "
+        f"{s.seed}){pooled}; mean [95 % CI]; time, tracking and per-km figures over "
+        "completed episodes.\n"
+    )
 
 
 def composite_text(result: BenchResult) -> str:
@@ -110,11 +132,35 @@ def _summary_md(result: BenchResult) -> str:
 
 
 def _comparison_md(table: pd.DataFrame) -> str:
-    rows = [[label(r.policy), r.course, _ci(r.delta, r.delta_ci_low, r.delta_ci_high),
+    """Against the navigator on every course; against the other policies overall (and on the
+    procedural courses) only."""
+    if "versus" not in table:
+        table = table.assign(versus=REFERENCE)
+    shown = table[(table.versus == REFERENCE) | table.course.isin(["overall", "procedural"])]
+    rows = [[label(r.policy), label(r.versus), r.course,
+             _ci(r.delta, r.delta_ci_low, r.delta_ci_high),
              _ci(r.p_improvement, r.p_ci_low, r.p_ci_high), "yes" if r.beats else "no"]
-            for r in table.itertuples()]  # fmt: skip
-    header = ["policy", "course", "composite - navigator", "P(better than navigator)", "beats"]
+            for r in shown.itertuples()]  # fmt: skip
+    header = ["policy", "versus", "course", "composite difference (paired)", "P(better)",
+              "beats (interval above 0)"]  # fmt: skip
     return _table(header, rows)
+
+
+def _aggregates_md(table: pd.DataFrame) -> str:
+    """rliable's estimates of the composite, overall and on the procedural courses."""
+    shown = table[table.course.isin(["overall", "procedural"])]
+    rows = []
+    for (policy, course), g in shown.groupby(["policy", "course"], sort=False):
+        g = g.set_index("estimator")
+        rows.append(
+            [label(policy), course]
+            + [_ci(*g.loc[name, ["value", "ci_low", "ci_high"]]) for name in stats.AGGREGATES]
+        )
+    header = ["policy", "course", *(n.replace("_", " ") for n in stats.AGGREGATES)]
+    return (
+        "Composite, every episode pooled (rliable's estimators; optimality gap: mean "
+        "shortfall below 0, the navigator's typical episode):\n\n" + _table(header, rows)
+    )
 
 
 def _weakness_md(table: pd.DataFrame) -> str:

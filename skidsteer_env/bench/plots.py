@@ -101,3 +101,57 @@ def weakness_figure(table: pd.DataFrame, gains: pd.DataFrame):
         fig.legend(handles, labels, loc="outside upper center", ncol=max(1, len(labels)),
                    fontsize=8, frameon=False)  # fmt: skip
     return fig
+
+
+ESTIMATORS = {"median": "median", "iqm": "IQM", "mean": "mean",
+              "optimality_gap": "optimality gap (lower is better)"}  # fmt: skip
+
+
+def intervals_figure(table: pd.DataFrame):
+    """rliable's interval estimates: a panel per estimator (columns) and course group (rows:
+    overall, procedural), a 95 % interval bar and point per policy."""
+    import matplotlib.pyplot as plt
+
+    groups = [g for g in ("overall", "procedural") if g in set(table.course)]
+    policies = list(dict.fromkeys(table.policy))
+    colour = {p: f"C{k}" for k, p in enumerate(policies)}
+    fig, axes = plt.subplots(len(groups), len(ESTIMATORS), squeeze=False, layout="constrained",
+                             figsize=(3.2 * len(ESTIMATORS), 0.5 + 0.45 * len(policies) *
+                                      len(groups)))  # fmt: skip
+    y = np.arange(len(policies))
+    for row, group in zip(axes, groups, strict=True):
+        for ax, (name, title) in zip(row, ESTIMATORS.items(), strict=True):
+            part = table[(table.course == group) & (table.estimator == name)]
+            part = part.set_index("policy").reindex(policies)
+            for k, policy in enumerate(policies):
+                lo, hi, v = part.loc[policy, ["ci_low", "ci_high", "value"]].astype(float)
+                ax.barh(k, hi - lo, left=lo, height=0.6, color=colour[policy], alpha=0.6)
+                ax.plot([v, v], [k - 0.3, k + 0.3], color="k", lw=1.2)
+            ax.axvline(0.0, color="0.5", lw=0.8, ls=":")
+            ax.set_yticks(y, [label(p) for p in policies] if ax is row[0] else [], fontsize=8)
+            ax.set_title(f"{title}, {group}", fontsize=8)
+            ax.set_xlabel("composite score", fontsize=8)
+            ax.tick_params(labelsize=7)
+    return fig
+
+
+def profiles_figure(table: pd.DataFrame):
+    """rliable's performance profiles: per course group, the fraction of episodes whose
+    composite exceeds tau, per policy, with its 95 % band."""
+    import matplotlib.pyplot as plt
+
+    groups = list(dict.fromkeys(table.course))
+    fig, axes = plt.subplots(1, len(groups), figsize=(5 * len(groups), 3.6), squeeze=False,
+                             layout="constrained")  # fmt: skip
+    for ax, group in zip(axes[0], groups, strict=True):
+        for k, (policy, g) in enumerate(table[table.course == group].groupby("policy", sort=False)):
+            ax.plot(g.tau, g.fraction, color=f"C{k}", label=label(policy))
+            ax.fill_between(g.tau, g.ci_low, g.ci_high, color=f"C{k}", alpha=0.2, lw=0)
+        ax.axvline(0.0, color="0.5", lw=0.8, ls=":")
+        ax.set_xlabel("composite score tau (0: the navigator's typical episode)", fontsize=8)
+        ax.set_ylabel("fraction of episodes scoring above tau", fontsize=8)
+        ax.set_title(group, fontsize=9)
+        ax.set_ylim(0.0, 1.02)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside right upper", fontsize=8, frameon=False)
+    return fig

@@ -48,11 +48,26 @@ class Settings:
     start_perturbation: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_START))
     observation_noise: float = 0.0
     segment_m: float = SEGMENT_M
+    # per course: environment options over the shared ones (a suite's case conditions) and
+    # its number of episodes (else ``episodes``)
+    course_options: dict[str, dict[str, Any]] = field(default_factory=dict)
+    course_episodes: dict[str, int] = field(default_factory=dict)
+    suite: str | None = None  # the suite these settings were made from, if any
 
-    def env_options(self) -> dict[str, Any]:
-        """The environment options every episode shares (the conditions of the protocol)."""
-        return {"randomise": dict(self.randomise), "observation_noise": self.observation_noise,
-                "start_perturbation": dict(self.start_perturbation)}  # fmt: skip
+    def env_options(self, course: str | None = None) -> dict[str, Any]:
+        """The environment options of an episode on ``course``: the protocol's conditions
+        (randomisation, start perturbation, observation noise), with the course's own
+        options over them (mappings such as ``randomise`` merged key by key)."""
+        shared = {"randomise": dict(self.randomise), "observation_noise": self.observation_noise,
+                  "start_perturbation": dict(self.start_perturbation)}  # fmt: skip
+        for key, value in self.course_options.get(course, {}).items():
+            both = isinstance(value, dict) and isinstance(shared.get(key), dict)
+            shared[key] = shared[key] | value if both else value
+        return shared
+
+    def episodes_of(self, course: str) -> int:
+        """Episodes (seeds) driven on ``course``."""
+        return int(self.course_episodes.get(course, self.episodes))
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self) | {"policies": list(self.policies), "courses": list(self.courses)}
@@ -81,7 +96,7 @@ def tasks(settings: Settings) -> list[Task]:
         Task(p, c, k, episode_seed(settings.seed, c, k))
         for p in settings.policies
         for c in settings.courses
-        for k in range(settings.episodes)
+        for k in range(settings.episodes_of(c))
     ]
 
 
@@ -125,7 +140,7 @@ def make_env(task: Task, settings: Settings):
     length = course_length(task.course, settings.max_distance)
     env = gym.make(
         "SkidSteer/CourseFollowing-v0", course=task.course, max_distance=settings.max_distance,
-        max_episode_time=time_limit(task.course, length), **settings.env_options(),
+        max_episode_time=time_limit(task.course, length), **settings.env_options(task.course),
         **(model.env_kwargs if model is not None else {}),
     )  # fmt: skip
     return env, model or NavigatorPolicy(env, navigator_config(task.policy))

@@ -160,3 +160,70 @@ def paired_comparison(
         "p_improvement": float(prob(*full)), "p_ci_low": p_lo, "p_ci_high": p_hi,
         "beats": bool(d_lo > 0.0), "n": int(sum(sizes)),
     }  # fmt: skip
+
+
+# ------------------------------------------------------------ rliable's aggregate estimates
+# Agarwal, Schwarzer, Castro, Courville, Bellemare (2021), "Deep reinforcement learning at the
+# edge of the statistical precipice", NeurIPS: median, IQM, mean and optimality gap of the
+# pooled scores with stratified bootstrap intervals, and performance profiles (the fraction of
+# episodes scoring above tau, as a function of tau). The estimators are theirs; the code ours.
+OPTIMALITY_THRESHOLD = 0.0  # gamma: the navigator's typical episode
+PROFILE_TAUS = np.linspace(-1.0, 1.0, 81)
+
+
+def optimality_gap(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """gamma - mean(min(x, gamma)): how far the scores fall short of gamma (0, the
+    navigator's typical episode) on average; a failed episode (-1) adds 1 / n. Lower is
+    better; 0 when no episode scores below gamma."""
+    return OPTIMALITY_THRESHOLD - np.mean(np.minimum(x, OPTIMALITY_THRESHOLD), axis=axis)
+
+
+AGGREGATES: dict[str, Callable[..., np.ndarray]] = {
+    "median": lambda x, axis=-1: np.median(x, axis=axis),
+    "iqm": iqm,
+    "mean": lambda x, axis=-1: np.mean(x, axis=axis),
+    "optimality_gap": optimality_gap,
+}
+
+
+def aggregate_intervals(
+    samples: Sequence[np.ndarray], rng: np.random.Generator
+) -> dict[str, dict[str, float]]:
+    """Each of :data:`AGGREGATES` over the pooled ``samples`` (one array per stratum; NaN left
+    out) with its 95 % stratified bootstrap interval: ``{name: {value, ci_low, ci_high}}``."""
+    values = [v[np.isfinite(v)] for v in (np.asarray(s, dtype=float) for s in samples)]
+    values = [v for v in values if v.size]
+    if not values:
+        return {k: {"value": math.nan, "ci_low": math.nan, "ci_high": math.nan}
+                for k in AGGREGATES}  # fmt: skip
+    pooled = np.concatenate(values)
+    resampled = _resampled(values, rng)
+    out = {}
+    for name, estimator in AGGREGATES.items():
+        boot = estimator(resampled, axis=-1)
+        lo, hi = np.quantile(boot, [(1 - CONFIDENCE) / 2, (1 + CONFIDENCE) / 2])
+        out[name] = {"value": float(estimator(pooled)), "ci_low": float(lo),
+                     "ci_high": float(hi)}  # fmt: skip
+    return out
+
+
+def performance_profile(
+    samples: Sequence[np.ndarray], rng: np.random.Generator, taus: np.ndarray = PROFILE_TAUS
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The fraction of pooled scores above each tau, with its 95 % stratified bootstrap band:
+    ``(fraction, low, high)``, each shaped like ``taus``."""
+    values = [v for v in (np.asarray(s, dtype=float) for s in samples) if v.size]
+    pooled = np.concatenate(values)
+    resampled = _resampled(values, rng)  # (R, n)
+    fraction = (pooled[:, None] > taus[None, :]).mean(axis=0)
+    boot = (resampled[:, :, None] > taus[None, None, :]).mean(axis=1)  # (R, T)
+    lo, hi = np.quantile(boot, [(1 - CONFIDENCE) / 2, (1 + CONFIDENCE) / 2], axis=0)
+    return fraction, lo, hi
+
+
+def _resampled(values: list[np.ndarray], rng: np.random.Generator) -> np.ndarray:
+    """(RESAMPLES, n) pooled scores, each row every stratum resampled with replacement within
+    itself (sizes kept)."""
+    return np.concatenate(
+        [v[rng.integers(0, v.size, size=(RESAMPLES, v.size))] for v in values], axis=1
+    )

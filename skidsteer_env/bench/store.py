@@ -45,7 +45,7 @@ class EpisodeStore:
             "policy": policy_digest(task.policy),
             "task": {k: v for k, v in asdict(task).items() if k != "policy"},
             "max_distance": s.max_distance,
-            "conditions": s.env_options(),
+            "conditions": s.env_options(task.course),
             "segment_m": s.segment_m,
             "package_version": __version__,
             "record_format": RECORD_FORMAT,

@@ -24,9 +24,15 @@ def add(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--policy", default="navigator",
                        help="navigator, navigator:KEY=VALUE,... (other navigator settings, e.g. "
                        "slip_limit=0.5) or a saved SB3 model")  # fmt: skip
-    bench.add_argument("--vs", default=None, help="a second policy, side by side")
-    bench.add_argument("--courses", default="all", help="all, or ids separated by commas")
-    bench.add_argument("--episodes", type=count_arg, default=10, help="seeds per course")
+    bench.add_argument("--vs", action="append", default=[], metavar="POLICY",
+                       help="another policy, side by side (repeat for more)")  # fmt: skip
+    bench.add_argument("--suite", default=None,
+                       help="a benchmark suite (heldout, validation, or a suite YAML): its "
+                       "courses, cases and episodes instead of --courses/--episodes")  # fmt: skip
+    bench.add_argument("--courses", default=None,
+                       help="all (the default), or ids separated by commas (built-in, a YAML "
+                       "path, or procedural:SEED:DIFFICULTY[:LENGTH_M])")  # fmt: skip
+    bench.add_argument("--episodes", type=count_arg, default=None, help="seeds per course (10)")
     bench.add_argument("--max-distance", type=distance_arg, default=None, help="m of each course")
     add_seed(bench, 0, "the benchmark's seed")
     add_jobs(bench, 1)
@@ -86,25 +92,44 @@ def _bench_settings(args: argparse.Namespace):
     from skidsteer_env.courses import load_course
     from skidsteer_env.envs.options import CourseFollowingConfig
 
-    policies = list(dict.fromkeys([args.policy] + ([args.vs] if args.vs else [])))
+    policies = list(dict.fromkeys([args.policy, *args.vs]))
     if not args.no_reference and REFERENCE not in policies:
         policies.append(REFERENCE)
     for p in policies:
         _check_policy(p)
-    courses = course_list(args.courses)
-    if not courses:
-        raise ConfigError("--courses", args.courses, "no course named", "all, or ids with commas")
-    for course in courses:
-        load_course(course)
     randomise = dict(DEFAULT_RANDOMISE) | _numbers("--randomise", args.randomise)
     start = dict(DEFAULT_START) | _numbers("--perturb", args.perturb)
-    settings = Settings(tuple(policies), tuple(courses), args.episodes, args.max_distance,
-                        args.seed, randomise, start, args.observation_noise)  # fmt: skip
-    try:
-        CourseFollowingConfig.from_kwargs(settings.env_options())
-    except TypeError as exc:
-        raise ConfigError("skidsteer bench", "options", str(exc), "see --help") from None
+    shared = {"randomise": randomise, "start_perturbation": start,
+              "observation_noise": args.observation_noise}  # fmt: skip
+    if args.suite is not None:
+        settings = _suite_settings(args, tuple(policies), shared)
+    else:
+        courses = course_list(args.courses or "all")
+        if not courses:
+            raise ConfigError("--courses", args.courses, "no course named",
+                              "all, or ids with commas")  # fmt: skip
+        for course in courses:
+            load_course(course)
+        settings = Settings(tuple(policies), tuple(courses), args.episodes or 10,
+                            args.max_distance, args.seed, **shared)  # fmt: skip
+    for course in dict.fromkeys([None, *settings.course_options]):
+        try:
+            CourseFollowingConfig.from_kwargs(settings.env_options(course))
+        except TypeError as exc:
+            raise ConfigError("skidsteer bench", course or "options", str(exc),
+                              "see --help") from None  # fmt: skip
     return settings
+
+
+def _suite_settings(args: argparse.Namespace, policies: tuple[str, ...], shared: dict):
+    """The settings of ``--suite`` (which decides the courses, episodes and distances)."""
+    from skidsteer_env.bench.suite import load_suite, suite_settings
+
+    given = [flag for flag, value in (("--courses", args.courses), ("--episodes", args.episodes),
+             ("--max-distance", args.max_distance)) if value is not None]  # fmt: skip
+    if given:
+        raise ConfigError("--suite", given[0], "the suite decides it", "leave it out with --suite")
+    return suite_settings(load_suite(args.suite), policies, args.seed, **shared)
 
 
 def _check_policy(policy: str) -> None:

@@ -1,0 +1,196 @@
+"""Benchmark suites: a fixed set of courses and conditions that any policy is run over.
+
+A suite file (``assets/suites/<name>.yaml``, or a path) names built-in courses driven whole for
+``episodes`` seeds each, and procedural *cases*: a procedural course id
+(``procedural:SEED:DIFFICULTY:LENGTH_M``) with environment options of its own over the
+protocol's (heavier chassis, wider friction and soil-strength draws, observation noise), each
+driven for ``episodes`` seeds. ``skidsteer bench --suite NAME`` turns it into the benchmark's
+:class:`~skidsteer_env.bench.protocol.Settings`; everything else (pairing, store, resume,
+statistics) is the benchmark's own.
+
+The shipped suites are written by :func:`heldout_suite` and :func:`validation_suite` (a test
+checks the files are what these functions write): ``heldout`` holds the seven military
+courses and 60 procedural cases (5 difficulties x 4 condition sets x 3 courses) whose seeds
+lie in the held-out range of :mod:`skidsteer_env.courses.procedural`, never drawn in
+training; ``validation`` holds 20 cases from the validation range, for checkpoint selection.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field
+
+from skidsteer_env.config.base import Section, load_yaml, validate
+from skidsteer_env.errors import ConfigError
+from skidsteer_env.io import asset_path
+
+SUITE_DIR = ("suites",)
+DIFFICULTIES = (0.1, 0.3, 0.5, 0.7, 0.9)
+CASE_LENGTH_M = 400.0
+
+
+class Case(Section):
+    """A procedural course and the environment options it runs with."""
+
+    course: str = Field(description="procedural:SEED:DIFFICULTY:LENGTH_M (or any course id)")
+    conditions: str = Field("nominal", description="the case's condition set, a label")
+    options: dict[str, Any] = Field(default_factory=dict, description="environment options")
+
+
+class SuiteConfig(Section):
+    """A suite file: named courses (whole) and procedural cases."""
+
+    name: str
+    description: str = ""
+    courses: list[str] = Field(default_factory=list, description="built-in course ids, whole")
+    course_episodes: int = Field(10, ge=1, le=1000, description="seeds per named course")
+    cases: list[Case] = Field(default_factory=list)
+    case_episodes: int = Field(1, ge=1, le=1000, description="seeds per procedural case")
+
+
+def suite_path(name_or_path: str | os.PathLike) -> Path:
+    """A shipped suite's file (``heldout``, ``validation``) or a YAML path."""
+    text = os.fspath(name_or_path)
+    shipped = asset_path(*SUITE_DIR, f"{text}.yaml")
+    if shipped.is_file():
+        return shipped
+    path = Path(text)
+    if path.suffix in (".yaml", ".yml"):
+        return path
+    names = sorted(p.stem for p in asset_path(*SUITE_DIR).glob("*.yaml"))
+    raise ConfigError(text, "suite", "no such suite", ", ".join(names) + " or a YAML path")
+
+
+def load_suite(name_or_path: str | os.PathLike) -> SuiteConfig:
+    """The validated suite; each course id is loaded once to check it (ConfigError naming the
+    file and the case)."""
+    from skidsteer_env.courses import load_course
+
+    path = suite_path(name_or_path)
+    suite = validate(SuiteConfig, load_yaml(path), str(path))
+    if not suite.courses and not suite.cases:
+        raise ConfigError(str(path), "courses", "the suite has no course", "courses or cases")
+    for i, course in enumerate([*suite.courses, *(c.course for c in suite.cases)]):
+        try:
+            load_course(course)
+        except ConfigError as exc:
+            raise ConfigError(str(path), f"course {i} ({course})", f"{exc.key}: {exc.problem}",
+                              exc.allowed) from None  # fmt: skip
+    return suite
+
+
+def suite_settings(suite: SuiteConfig, policies: tuple[str, ...], seed: int = 0, **shared: Any):
+    """The benchmark's settings for ``suite`` (``shared``: other Settings fields, e.g.
+    ``observation_noise``)."""
+    from skidsteer_env.bench.protocol import Settings
+
+    cases = {c.course: c for c in suite.cases}
+    if len(cases) != len(suite.cases) or set(cases) & set(suite.courses):
+        raise ConfigError(suite.name, "cases", "a course appears twice", "each course once")
+    episodes = {c: suite.course_episodes for c in suite.courses}
+    episodes |= {c: suite.case_episodes for c in cases}
+    return Settings(
+        policies, (*suite.courses, *cases), suite.course_episodes, None, seed,
+        course_options={c: dict(case.options) for c, case in cases.items() if case.options},
+        course_episodes=episodes, suite=suite.name, **shared,
+    )  # fmt: skip
+
+
+def case_conditions(settings: Any) -> dict[str, str]:
+    """Course id -> its condition set's label (for suites; empty otherwise)."""
+    if settings.suite is None:
+        return {}
+    return {c.course: c.conditions for c in load_suite(settings.suite).cases}
+
+
+# ------------------------------------------------------------------- the shipped suites
+def condition_sets() -> dict[str, dict[str, Any]]:
+    """The four condition sets of the shipped suites' cases, over the protocol's own draws
+    (chassis mass +-10 %, friction +-15 %, soil strength 0.7-1.3, start SOC 0.3-0.9):
+    ``nominal``; ``heavy``, the chassis 20 % heavier (a payload); ``slippery``, hard-ground
+    friction +-35 % and soil strength 0.5-1.5; ``noisy``, Gaussian observation noise of 0.05
+    (in the observation's scaled units)."""
+    from skidsteer_env.config import load_vehicle
+
+    mass = load_vehicle("prototype").chassis.mass
+    return {
+        "nominal": {},
+        "heavy": {"overrides": {"chassis.mass": round(1.2 * mass, 1)}},
+        "slippery": {"randomise": {"friction": 0.35, "soil": 0.5}},
+        "noisy": {"observation_noise": 0.05},
+    }
+
+
+def _cases(base: int, per_cell: int) -> list[dict[str, Any]]:
+    """``per_cell`` cases for every (difficulty, condition set), seeds ``base``, ``base + 1``..."""
+    from skidsteer_env.courses.procedural import procedural_id
+
+    out, k = [], 0
+    for difficulty in DIFFICULTIES:
+        for label, options in condition_sets().items():
+            for _ in range(per_cell):
+                out.append({"course": procedural_id(base + k, difficulty, CASE_LENGTH_M),
+                            "conditions": label, "options": copy.deepcopy(options)})  # fmt: skip
+                k += 1
+    return out
+
+
+def heldout_suite() -> dict[str, Any]:
+    """The ``heldout`` suite: the seven military courses whole (10 seeds each) and 60 held-out
+    procedural cases (one seed each)."""
+    from skidsteer_env.courses import COURSE_IDS
+    from skidsteer_env.courses.procedural import HELDOUT_SEED_BASE
+
+    return {
+        "name": "heldout",
+        "description": "The benchmark: the seven military courses whole, and 60 procedural "
+        "courses from the held-out seed range (never drawn in training nor used to select a "
+        "checkpoint), 5 difficulties x 4 condition sets x 3 courses.",
+        "courses": list(COURSE_IDS),
+        "course_episodes": 10,
+        "cases": _cases(HELDOUT_SEED_BASE, 3),
+        "case_episodes": 1,
+    }
+
+
+def validation_suite() -> dict[str, Any]:
+    """The ``validation`` suite: 20 procedural cases from the validation seed range (checkpoint
+    selection; never a benchmark result)."""
+    from skidsteer_env.courses.procedural import VALIDATION_SEED_BASE
+
+    return {
+        "name": "validation",
+        "description": "Checkpoint selection: 20 procedural courses from the validation seed "
+        "range, 5 difficulties x 4 condition sets.",
+        "courses": [],
+        "course_episodes": 1,
+        "cases": _cases(VALIDATION_SEED_BASE, 1),
+        "case_episodes": 1,
+    }
+
+
+SHIPPED = {"heldout": heldout_suite, "validation": validation_suite}
+
+
+def write_shipped(folder: str | os.PathLike | None = None) -> list[Path]:
+    """Write the shipped suite files (``python -m skidsteer_env.bench.suite``)."""
+    import yaml
+
+    out = Path(folder) if folder is not None else asset_path(*SUITE_DIR)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, build in SHIPPED.items():
+        path = out / f"{name}.yaml"
+        header = f"# Written by skidsteer_env.bench.suite.{build.__name__}; do not edit.\n"
+        path.write_text(header + yaml.safe_dump(build(), sort_keys=False, width=100))
+        written.append(path)
+    return written
+
+
+if __name__ == "__main__":
+    for p in write_shipped():
+        print(p)
