@@ -24,10 +24,10 @@ curriculum:                    # agents/curriculum.py
   increment: 0.1
   threshold: 0.8
   window: 40
-eval_course: perryman-a        # held out: evaluation only (best_model.zip), never trained on
-eval_max_distance: 300.0
-eval_freq: 20000
-eval_episodes: 2
+eval_suite: validation         # best_model.zip: the mean reward over the 20 validation cases
+                               # (procedural, a seed range of their own: never trained on,
+                               # never in the benchmark; agents/suite_eval.py)
+eval_freq: 100000              # ~20 x 400 m of driving per evaluation
 checkpoint_freq: 100000
 normalize: true
 policy: MlpPolicy

@@ -28,10 +28,10 @@ imitation:                     # agents/imitation.py
   learning_rate: 0.001
   log_std: -2.0                # PPO's exploration from the clone: std 0.14 of the torque range
   critic_epochs: 10
-eval_course: perryman-a        # held out: evaluation only (best_model.zip), never trained on
-eval_max_distance: 300.0
-eval_freq: 20000
-eval_episodes: 2
+eval_suite: validation         # best_model.zip: the mean reward over the 20 validation cases
+                               # (procedural, a seed range of their own: never trained on,
+                               # never in the benchmark; agents/suite_eval.py)
+eval_freq: 100000              # ~20 x 400 m of driving per evaluation
 checkpoint_freq: 100000
 normalize: true
 policy: MlpPolicy

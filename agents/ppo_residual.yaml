@@ -16,10 +16,10 @@ env:
   # the energy term at its default weight is ~0.05% of progress per step; at 5 it is ~6%, so
   # the agent has a real trade between energy and tracking to learn
   reward: {energy: 5.0}
-eval_course: perryman-a      # held out: evaluation only, never trained on
-eval_max_distance: 300.0
-eval_freq: 10000             # environment steps between evaluations
-eval_episodes: 2
+eval_suite: validation         # best_model.zip: the mean reward over the 20 validation cases
+                               # (procedural, a seed range of their own: never trained on,
+                               # never in the benchmark; agents/suite_eval.py)
+eval_freq: 100000              # ~20 x 400 m of driving per evaluation
 checkpoint_freq: 50000
 normalize: true              # VecNormalize on observations (rewards left as they are)
 policy: MlpPolicy

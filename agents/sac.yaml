@@ -7,10 +7,10 @@ env:
   control_rate: 20.0
   max_episode_time: 90.0
   randomise: {mass: 0.1, friction: 0.15, speed: 0.3}
-eval_course: perryman-a
-eval_max_distance: 300.0
-eval_freq: 10000
-eval_episodes: 2
+eval_suite: validation         # best_model.zip: the mean reward over the 20 validation cases
+                               # (procedural, a seed range of their own: never trained on,
+                               # never in the benchmark; agents/suite_eval.py)
+eval_freq: 50000              # ~20 x 400 m of driving per evaluation
 checkpoint_freq: 50000
 normalize: true
 policy: MlpPolicy

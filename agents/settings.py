@@ -71,10 +71,17 @@ class TrainSettings(TrainSection):
 
     algo: Annotated[str, _one_of(ALGOS)] = Field(description="ppo or sac (the --algo flag)")
     env: dict[str, Any] = Field(description="training environment's options (gym.make kwargs)")
-    eval_course: str = Field(description="held-out evaluation course (never trained on)")
-    eval_max_distance: Number | None = Field(description="evaluation episodes' length (m)")
+    eval_course: str | None = Field(None, description="held-out evaluation course")
+    eval_suite: str | None = Field(
+        None, description="or a benchmark suite whose cases the evaluation drives (validation)"
+    )
+    eval_max_distance: Number | None = Field(
+        None, description="evaluation episodes' length (m; None: whole courses)"
+    )
     eval_freq: Whole = whole_field(..., 1, MAX_STEPS, "environment steps between evaluations")
-    eval_episodes: Whole = whole_field(..., 1, 10_000, "episodes per evaluation")
+    eval_episodes: Whole | None = whole_field(
+        None, 1, 10_000, "episodes per evaluation (None: 2 on eval_course, each case of a suite)"
+    )
     checkpoint_freq: Whole = whole_field(..., 1, MAX_STEPS, "environment steps between saves")
     normalize: StrictBool = Field(description="VecNormalize on observations (not rewards)")
     policy: str = Field(description="SB3 policy class name, e.g. MlpPolicy")
@@ -133,4 +140,7 @@ class TrainSettings(TrainSection):
         for key in PPO_KEYS if self.algo == "ppo" else SAC_KEYS:
             if getattr(self, key) is None:
                 raise KeyedValueError(key, f"required key is missing for {self.algo}")
+        if (self.eval_course is None) == (self.eval_suite is None):
+            raise KeyedValueError("eval_suite", "give eval_course or eval_suite",
+                                  "one of them")  # fmt: skip
         return self

@@ -7,32 +7,32 @@
 Needs the ``train`` extra (stable-baselines3, torch): ``make demo`` installs it, or
 ``pip install -c constraints.txt -e '.[train]'``.
 
-Settings come from ``agents/<algo>.yaml`` (or ``--config FILE``), overridden by ``--set
-KEY=VALUE`` (dotted, e.g. ``--set env.control_rate=20``) and the flags; the environment options
-are checked before anything is written. Training courses are procedural (``course: random``);
-evaluation runs on a held-out military course. A ``curriculum`` section raises the procedural
-courses' difficulty as training goes (``agents/curriculum.py``; ``agents/ppo_pure.yaml``). An
-``imitation`` section starts a new run with DAgger rounds, the waypoint navigator as the expert,
-before PPO (``agents/imitation.py``; ``agents/ppo_pure_dagger.yaml``): the cloned policy is saved
-as ``imitation_model.zip`` (with ``imitation_model_vecnormalize.pkl``) and the rounds in
-``imitation.json``. ``init_from: MODEL.zip`` starts a new run from that model's weights and
-statistics with this run's settings, ``init_log_std`` its exploration (``agents/warm_start.py``);
-as the imitation rounds, it is not repeated when the run is resumed. ``mirror_passes: N``
-(PPO) adds N passes of a left-right symmetry step after each update (``agents/mirror_ppo.py``).
-An ``anchor`` section (PPO) adds a behaviour-cloning step towards an expert's actions on the
-rollout's states after each update, its step size decaying (``agents/anchored_ppo.py``).
-Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``, ``vecnormalize.pkl``
-(its normalisation statistics), ``best_model.zip`` and ``best_model_vecnormalize.pkl`` (once an
-evaluation has run; the statistics it was evaluated with), ``curriculum.json`` (with a
-curriculum: where the difficulty rose), checkpoints and TensorBoard logs (when tensorboard is
-installed), and lists what it wrote. A progress bar (tqdm) goes to stderr. The ``--n-envs``
-environments run ``--processes`` worker processes of N vehicles each (``--processes 1``: all in
-this process; ``skidsteer_env.envs.sb3_vector``): a worker's failure names the environment and
-the cause. Environment ``k`` is seeded ``--seed + 1000 k`` in every layout.
-``--resume CHECKPOINT.zip`` continues a run to ``--total-timesteps`` in all, with the
-checkpoint's normalisation statistics, its curriculum level (``curriculum.json``) and its
-evaluation history (``evaluations.npz``: ``best_model.zip`` is replaced only by a better one).
-"""
+Settings come from ``agents/<algo>.yaml`` (or ``--config FILE``), overridden by ``--set KEY=VALUE``
+(dotted, e.g. ``--set env.control_rate=20``) and the flags; the environment options are checked
+before anything is written. Training courses are procedural (``course: random``); evaluation
+(``best_model.zip``) runs over the validation suite's procedural courses (``eval_suite``,
+:mod:`agents.suite_eval`) or on one course (``eval_course``). A ``curriculum`` section raises the
+procedural courses' difficulty as training goes (``agents/curriculum.py``;
+``agents/ppo_pure.yaml``). An ``imitation`` section starts a new run with DAgger rounds, the
+waypoint navigator as the expert, before PPO (``agents/imitation.py``;
+``agents/ppo_pure_dagger.yaml``): the cloned policy is saved as ``imitation_model.zip`` (with
+``imitation_model_vecnormalize.pkl``) and the rounds in ``imitation.json``. ``init_from: MODEL.zip``
+starts a new run from that model's weights and statistics with this run's settings, ``init_log_std``
+its exploration (``agents/warm_start.py``); as the imitation rounds, it is not repeated when the run
+is resumed. ``mirror_passes: N`` (PPO) adds N passes of a left-right symmetry step after each update
+(``agents/mirror_ppo.py``). An ``anchor`` section (PPO) adds a behaviour-cloning step towards an
+expert's actions on the rollout's states after each update, its step size decaying
+(``agents/anchored_ppo.py``). Writes to ``--out`` the resolved ``config.yaml``, ``final_model.zip``,
+``vecnormalize.pkl`` (its normalisation statistics), ``best_model.zip`` and
+``best_model_vecnormalize.pkl`` (once an evaluation has run; the statistics it was evaluated with),
+``curriculum.json`` (with a curriculum: where the difficulty rose), checkpoints and TensorBoard logs
+(when tensorboard is installed), and lists what it wrote. A progress bar (tqdm) goes to stderr. The
+``--n-envs`` environments run ``--processes`` worker processes of N vehicles each (``--processes
+1``: all in this process; ``skidsteer_env.envs.sb3_vector``): a worker's failure names the
+environment and the cause. Environment ``k`` is seeded ``--seed + 1000 k`` in every layout.
+``--resume CHECKPOINT.zip`` continues a run to ``--total-timesteps`` in all, with the checkpoint's
+normalisation statistics, its curriculum level (``curriculum.json``) and its evaluation history
+(``evaluations.npz``: ``best_model.zip`` is replaced only by a better one)."""
 
 from __future__ import annotations
 
@@ -51,7 +51,7 @@ from agents.policies import normalisation_stats
 from agents.settings import TrainSettings
 from agents.warm_start import check_saved_model, warm_start
 from skidsteer_env.config.base import apply_overrides, load_yaml
-from skidsteer_env.errors import SkidSteerError
+from skidsteer_env.errors import ConfigError, SkidSteerError
 from skidsteer_env.io import atomic_path, write_json
 from skidsteer_env.value_types import count_arg, seed_arg
 
@@ -212,7 +212,6 @@ def _check_courses(*options: Mapping[str, Any]) -> None:
 
 def _check_layout(args: argparse.Namespace) -> None:
     """``--processes``: with the vector layout only, at most ``--n-envs`` (a ConfigError)."""
-    from skidsteer_env.errors import ConfigError
 
     if args.processes is None:
         return
@@ -331,7 +330,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
 
     venv = training_env(dict(cfg.env), args.n_envs, args.seed, expert, args.layout,
                         args.processes)  # fmt: skip
-    eval_env = DummyVecEnv([make_env(eval_kwargs, args.seed + 99, 0)])
+    eval_env = DummyVecEnv([evaluation_env(cfg, eval_kwargs, args.seed + 99)])
     anchored = None
     if anchor is not None:
         from agents.anchored_ppo import ExpertLabelLog, SameDepth
@@ -369,7 +368,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
 
     on_best = SaveBestStats() if cfg.normalize else None
     evaluation = SyncNorm(eval_env, best_model_save_path=str(out), log_path=str(out),
-                          eval_freq=every, n_eval_episodes=cfg.eval_episodes,
+                          eval_freq=every, n_eval_episodes=_eval_episodes(cfg),
                           deterministic=True, callback_on_new_best=on_best)  # fmt: skip
     steps = args.total_timesteps
     if args.resume:
@@ -468,9 +467,48 @@ def _imitate(model, venv, imitation, out: Path, seed: int) -> None:
 
 
 def _eval_kwargs(cfg: TrainSettings) -> dict[str, Any]:
-    """The held-out evaluation environment's options: training's on the evaluation course."""
+    """The held-out evaluation environment's options: training's on the evaluation course
+    (with ``eval_suite``: on the suite's first case, to check them)."""
+    if cfg.eval_suite is not None:
+        from agents.suite_eval import case_options
+        from skidsteer_env.bench.suite import load_suite
+
+        suite = load_suite(cfg.eval_suite)
+        if not suite.cases:
+            raise ConfigError("train.py", "eval_suite", "the suite has no procedural case",
+                              "a suite with cases, e.g. validation")  # fmt: skip
+        return case_options(dict(cfg.env), suite.cases[0], cfg.eval_max_distance)
     held_out = {"course": cfg.eval_course, "max_distance": cfg.eval_max_distance}
     return dict(cfg.env) | held_out | {"randomise": {}}
+
+
+def evaluation_env(cfg: TrainSettings, eval_kwargs: dict[str, Any], seed: int):
+    """The evaluation environment's maker: the course's (``eval_course``), or one that drives
+    the suite's cases in turn (``eval_suite``, :mod:`agents.suite_eval`)."""
+    if cfg.eval_suite is None:
+        return make_env(eval_kwargs, seed, 0)
+
+    def thunk():
+        from stable_baselines3.common.monitor import Monitor
+
+        from agents.suite_eval import SuiteEvalEnv
+
+        return Monitor(SuiteEvalEnv(dict(cfg.env), cfg.eval_suite, seed, cfg.eval_max_distance))
+
+    return thunk
+
+
+def _eval_episodes(cfg: TrainSettings) -> int:
+    """Episodes per evaluation: ``eval_episodes``; by default 2 on a course, one pass over a
+    suite's cases."""
+    if cfg.eval_episodes is not None:
+        return cfg.eval_episodes
+    if cfg.eval_suite is None:
+        return 2
+    from skidsteer_env.bench.suite import load_suite
+
+    suite = load_suite(cfg.eval_suite)
+    return len(suite.cases) * suite.case_episodes
 
 
 if __name__ == "__main__":

@@ -101,7 +101,8 @@ def test_train_with_an_anchor_evaluates_and_goes_on_decaying_after_a_resume(tmp_
     args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
             "--set", "anchor.expert=navigator:slip_limit=0.5", "--set", "anchor.decay=0.5",
             "--set", "mirror_passes=1", "--set", "checkpoint_freq=64",
-            "--set", "eval_freq=128", "--set", "eval_max_distance=20.0"]  # fmt: skip
+            "--set", "eval_freq=128", "--set", "eval_max_distance=20.0",
+            "--set", "eval_episodes=2"]  # fmt: skip
     assert train.main([*args, "--total-timesteps", "128"]) == 0
     model = PPO.load(tmp_path / "final_model.zip", device="cpu")  # loads as a plain PPO
     assert (model.num_timesteps, model.anchor_updates) == (128, 2)

@@ -139,7 +139,8 @@ def test_training_smoke_run_saves_a_model_that_loads_and_predicts(tmp_path, conf
     code = train.main([
         "--algo", "ppo", "--config", str(train.AGENTS / config), "--total-timesteps", "256",
         "--n-envs", "1", "--out", str(tmp_path), "--set", "n_steps=128", "--set", "batch_size=64",
-        "--set", "eval_freq=128", "--set", "eval_max_distance=30", "--set", "env.random_length=60",
+        "--set", "eval_freq=128", "--set", "eval_max_distance=30", "--set", "eval_episodes=2",
+        "--set", "env.random_length=60",
         "--no-progress",
     ])  # fmt: skip
     assert code == 0

@@ -42,6 +42,8 @@ def _ppo(**changes):
     (_ppo(algo="sac", buffer_size=10, tau=0.1, learning_starts=0, anchor={}),
      "anchor: set for sac (allowed: ppo only)"),
     (_ppo(algo="sac"), "buffer_size: required key is missing for sac"),
+    (_ppo(eval_course="flat"), "eval_suite: give eval_course or eval_suite"),
+    ({k: v for k, v in _ppo().items() if k != "eval_suite"}, "give eval_course or eval_suite"),
 ])  # fmt: skip
 def test_a_bad_setting_is_named_with_what_is_allowed(data, fragment):
     with pytest.raises(ConfigError) as err:
@@ -63,3 +65,28 @@ def test_options_take_numpy_numbers_and_sections_as_dicts_or_objects_and_stay_fr
         StartPerturbation(heading_deg=45)
     with pytest.raises(ConfigError, match="render_height: got True"):
         CourseFollowingConfig(render_height=True)
+
+
+def test_suite_evaluation_drives_each_case_in_turn_and_repeats_its_episode(tmp_path):
+    from agents.suite_eval import SuiteEvalEnv
+    from skidsteer_env.config import load_vehicle
+
+    base_mass = load_vehicle("prototype").chassis.mass
+    suite = tmp_path / "two.yaml"
+    suite.write_text("name: two\ncases:\n  - {course: 'procedural:4294967296:0.2:60'}\n"
+                     "  - {course: 'procedural:4294967297:0.6:60', options: "
+                     "{observation_noise: 0.05}}\n")  # fmt: skip
+    env = SuiteEvalEnv({"course": "random", "randomise": {"mass": 0.1}}, str(suite), seed=5)
+    try:
+        first = [env.reset()[0] for _ in range(4)]  # cases 0, 1, 0, 1
+        assert env.n_cases == 2 and env.observation_space.contains(first[0])
+        assert np.array_equal(first[0], first[2]) and np.array_equal(first[1], first[3])
+        assert not np.array_equal(first[0], first[1])
+        courses = []
+        for _ in range(2):
+            _, info = env.reset()
+            courses.append(env._course)
+            assert info["conditions"]["mass_kg"] == base_mass  # training's randomisation is off
+        assert courses == ["procedural:4294967296:0.2:60", "procedural:4294967297:0.6:60"]
+    finally:
+        env.close()

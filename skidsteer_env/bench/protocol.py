@@ -60,10 +60,7 @@ class Settings:
         options over them (mappings such as ``randomise`` merged key by key)."""
         shared = {"randomise": dict(self.randomise), "observation_noise": self.observation_noise,
                   "start_perturbation": dict(self.start_perturbation)}  # fmt: skip
-        for key, value in self.course_options.get(course, {}).items():
-            both = isinstance(value, dict) and isinstance(shared.get(key), dict)
-            shared[key] = shared[key] | value if both else value
-        return shared
+        return merged_options(shared, self.course_options.get(course, {}))
 
     def episodes_of(self, course: str) -> int:
         """Episodes (seeds) driven on ``course``."""
@@ -71,6 +68,16 @@ class Settings:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self) | {"policies": list(self.policies), "courses": list(self.courses)}
+
+
+def merged_options(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """Environment options ``over`` on ``base``: a mapping in both (``randomise``, ``overrides``,
+    ...) merged key by key, anything else replaced."""
+    out = dict(base)
+    for key, value in over.items():
+        both = isinstance(value, dict) and isinstance(out.get(key), dict)
+        out[key] = out[key] | value if both else value
+    return out
 
 
 @dataclass(frozen=True)
