@@ -42,6 +42,7 @@ import json
 import os
 import sys
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -230,26 +231,6 @@ def _check_train_extra() -> None:
         raise SystemExit(f"error: {', '.join(missing)} not installed; {INSTALL_HINT}")
 
 
-def _progress_callback(total: int):
-    """A callback that advances a tqdm bar (stderr) by the environment steps taken."""
-    from stable_baselines3.common.callbacks import BaseCallback
-    from tqdm import tqdm
-
-    class Progress(BaseCallback):
-        def _on_training_start(self) -> None:
-            self.bar = tqdm(total=total, unit="step", file=sys.stderr, dynamic_ncols=True)
-            self.start = self.num_timesteps
-
-        def _on_step(self) -> bool:
-            self.bar.update(self.num_timesteps - self.start - self.bar.n)
-            return True
-
-        def _on_training_end(self) -> None:
-            self.bar.close()
-
-    return Progress()
-
-
 def _check_resume(checkpoint: Path, normalize: bool, total: int) -> None:
     """A clear error for a checkpoint that is missing, not an SB3 model, already at ``total``
     steps or without its normalisation statistics (a run resumed with fresh statistics would
@@ -289,90 +270,128 @@ def written(out: Path) -> list[str]:
     return lines
 
 
+@dataclass
+class Plan:
+    """A run's checked inputs: everything is read and checked before anything is written."""
+
+    args: argparse.Namespace
+    written: dict[str, Any]  # the settings as config.yaml records them
+    cfg: TrainSettings
+    eval_kwargs: dict[str, Any]
+    curriculum: Any
+    imitation: Any
+    anchor: Any
+    expert: str | None
+    start: Any  # the warm start (init_from), or None
+
+    @property
+    def out(self) -> Path:
+        return Path(self.args.out or f"runs/{self.args.algo}")
+
+
+def plan(args: argparse.Namespace) -> Plan:
+    """Every setting and environment option checked (a SkidSteerError or TypeError)."""
+    from skidsteer_env.envs.options import CourseFollowingConfig
+
+    written_settings = settings(args)
+    cfg = TrainSettings.from_mapping(written_settings)
+    CourseFollowingConfig.from_kwargs(cfg.env)
+    eval_kwargs = _eval_kwargs(cfg)
+    CourseFollowingConfig.from_kwargs(eval_kwargs)
+    _check_courses(cfg.env, eval_kwargs)
+    curriculum = _curriculum(cfg)
+    imitation = None if args.resume else _imitation(cfg)
+    anchor = _anchor(cfg)
+    _check_layout(args)
+    if args.resume:
+        _check_resume(Path(args.resume), cfg.normalize, args.total_timesteps)
+    start = None if args.resume else warm_start(cfg)  # a resumed run has its weights
+    return Plan(args, written_settings, cfg, eval_kwargs, curriculum, imitation, anchor,
+                _expert(imitation, anchor), start)  # fmt: skip
+
+
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """Train as the options say (``prog``: the command's name in its help); 0 when done."""
     args = parse_args(argv, prog)
     _check_train_extra()
-    from skidsteer_env.envs.options import CourseFollowingConfig
-
-    try:  # every setting and environment option checked before anything is written
-        written_settings = settings(args)
-        cfg = TrainSettings.from_mapping(written_settings)
-        CourseFollowingConfig.from_kwargs(cfg.env)
-        eval_kwargs = _eval_kwargs(cfg)
-        CourseFollowingConfig.from_kwargs(eval_kwargs)
-        _check_courses(cfg.env, eval_kwargs)
-        curriculum = _curriculum(cfg)
-        imitation = None if args.resume else _imitation(cfg)
-        anchor = _anchor(cfg)
-        expert = _expert(imitation, anchor)
-        _check_layout(args)
-        if args.resume:
-            _check_resume(Path(args.resume), cfg.normalize, args.total_timesteps)
-        start = None if args.resume else warm_start(cfg)  # a resumed run has its weights
+    try:
+        run = plan(args)
     except (SkidSteerError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out or f"runs/{args.algo}")
+    out = run.out
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.yaml").write_text(
-        yaml.safe_dump(written_settings | {"command": sys.argv}, sort_keys=False)
+        yaml.safe_dump(run.written | {"command": sys.argv}, sort_keys=False)
     )
-
     import torch
-    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
     # A small MLP on the CPU gains nothing from intra-op threads, and they contend with the
     # environment workers for the cores: with 2 threads the policy's forward pass took half of
     # the learner process's time during rollouts.
     torch.set_num_threads(1)
+    venv, eval_env, anchored = environments(run)
+    model = build_model(run.cfg, venv, out, args.seed, args.resume, anchored)
+    if run.start is not None:
+        run.start.apply(model)
+    if run.imitation is not None:
+        _imitate(model, venv, run.imitation, out, args.seed)
+    steps = args.total_timesteps - (model.num_timesteps if args.resume else 0)
+    callbacks, schedule = _callbacks(run, model, venv, eval_env, steps)
+    model.learn(steps, callback=callbacks, progress_bar=False,
+                reset_num_timesteps=args.resume is None)  # fmt: skip
+    model.save(out / "final_model.zip")
+    if schedule is not None:
+        write_json(out / "curriculum.json", schedule.schedule.state())
+    if run.cfg.normalize:
+        venv.save(str(out / "vecnormalize.pkl"))
+    venv.close()
+    eval_env.close()
+    print(f"wrote in {out}/: " + ", ".join(written(out)))
+    return 0
+
+
+def environments(run: Plan) -> tuple[Any, Any, dict[str, Any] | None]:
+    """The training and evaluation VecEnvs (normalised as the settings say; wrapped for an
+    anchor) and the anchored model's extra arguments (None without an anchor)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    venv = training_env(dict(cfg.env), args.n_envs, args.seed, expert, args.layout,
+    args, cfg = run.args, run.cfg
+    venv = training_env(dict(cfg.env), args.n_envs, args.seed, run.expert, args.layout,
                         args.processes)  # fmt: skip
-    eval_env = DummyVecEnv([evaluation_env(cfg, eval_kwargs, args.seed + 99)])
+    eval_env = DummyVecEnv([evaluation_env(cfg, run.eval_kwargs, args.seed + 99)])
     anchored = None
-    if anchor is not None:
+    if run.anchor is not None:
         from agents.anchored_ppo import ExpertLabelLog, SameDepth
 
         venv, eval_env = ExpertLabelLog(venv, cfg.n_steps), SameDepth(eval_env)
-        anchored = {"label_log": venv, "anchor": anchor}
+        anchored = {"label_log": venv, "anchor": run.anchor}
     if cfg.normalize:
         if args.resume:
             venv = VecNormalize.load(str(normalisation_stats(Path(args.resume))), venv)
-        elif start is not None:
-            venv = VecNormalize.load(str(start.stats), venv)
+        elif run.start is not None:
+            venv = VecNormalize.load(str(run.start.stats), venv)
         else:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
-    model = build_model(cfg, venv, out, args.seed, args.resume, anchored)
-    if start is not None:
-        start.apply(model)
-    if imitation is not None:
-        _imitate(model, venv, imitation, out, args.seed)
-    every = max(1, cfg.eval_freq // args.n_envs)
+    return venv, eval_env, anchored
 
-    class SyncNorm(EvalCallback):
-        def _on_step(self) -> bool:
-            if cfg.normalize and self.n_calls % every == 0:
-                eval_env.obs_rms = venv.obs_rms
-            return super()._on_step()
 
-    class SaveBestStats(BaseCallback):
-        """The statistics the new best model was evaluated with, beside it."""
+def _callbacks(run: Plan, model: Any, venv: Any, eval_env: Any, steps: int):
+    """The run's callbacks (evaluation, checkpoints, curriculum, progress) and the
+    curriculum's (None without one)."""
+    from stable_baselines3.common.callbacks import CheckpointCallback
 
-        def _on_step(self) -> bool:
-            with atomic_path(out / "best_model_vecnormalize.pkl") as tmp:
-                venv.save(str(tmp))
-            return True
+    from agents.callbacks import Progress, SaveBestStats, SyncedEvaluation
 
-    on_best = SaveBestStats() if cfg.normalize else None
-    evaluation = SyncNorm(eval_env, best_model_save_path=str(out), log_path=str(out),
-                          eval_freq=every, n_eval_episodes=_eval_episodes(cfg),
-                          deterministic=True, callback_on_new_best=on_best)  # fmt: skip
-    steps = args.total_timesteps
+    args, cfg, out = run.args, run.cfg, run.out
+    evaluation = SyncedEvaluation(
+        eval_env, venv, cfg.normalize, best_model_save_path=str(out), log_path=str(out),
+        eval_freq=max(1, cfg.eval_freq // args.n_envs), n_eval_episodes=_eval_episodes(cfg),
+        deterministic=True, callback_on_new_best=SaveBestStats(venv, out) if cfg.normalize
+        else None,
+    )  # fmt: skip
     if args.resume:
-        steps = args.total_timesteps - model.num_timesteps
         restore_evaluations(evaluation, out / "evaluations.npz")
     callbacks = [
         evaluation,
@@ -380,28 +399,18 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
                            save_vecnormalize=cfg.normalize),
     ]  # fmt: skip
     schedule = None
-    if curriculum is not None:
+    if run.curriculum is not None:
         from agents.curriculum import curriculum_callback
 
         start = model.num_timesteps if args.resume else 0
         record = out / "curriculum.json"
         resumed = json.loads(record.read_text()) if args.resume and record.is_file() else None
-        schedule = curriculum_callback(curriculum, args.total_timesteps, start, record=record,
-                                       resume=resumed)  # fmt: skip
+        schedule = curriculum_callback(run.curriculum, args.total_timesteps, start,
+                                       record=record, resume=resumed)  # fmt: skip
         callbacks.append(schedule)
     if not args.no_progress:
-        callbacks.append(_progress_callback(steps))
-    model.learn(steps, callback=callbacks, progress_bar=False,
-                reset_num_timesteps=args.resume is None)  # fmt: skip
-    model.save(out / "final_model.zip")
-    if schedule is not None:
-        write_json(out / "curriculum.json", schedule.schedule.state())
-    if cfg.normalize:
-        venv.save(str(out / "vecnormalize.pkl"))
-    venv.close()
-    eval_env.close()
-    print(f"wrote in {out}/: " + ", ".join(written(out)))
-    return 0
+        callbacks.append(Progress(steps))
+    return callbacks, schedule
 
 
 def _curriculum(cfg: TrainSettings):
