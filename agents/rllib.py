@@ -38,6 +38,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -273,8 +274,7 @@ def train(cfg: TrainSettings, args: argparse.Namespace, out: Path) -> int:
     """Build (or restore) the algorithm and train to ``--total-timesteps``; the steps done."""
     import ray
 
-    ray.init(address=args.address, ignore_reinit_error=True, log_to_driver=False,
-             runtime_env=_runtime_env(args.address))  # fmt: skip
+    ray.init(ignore_reinit_error=True, log_to_driver=False, **_cluster(args))
     register()
     algo = ppo_config(cfg, args).build_algo()
     steps = 0
@@ -297,13 +297,15 @@ def train(cfg: TrainSettings, args: argparse.Namespace, out: Path) -> int:
     return steps
 
 
-def _runtime_env(address: str | None) -> dict[str, Any] | None:
-    """On a cluster, ship this repository's packages to the workers (a local Ray shares the
-    file system and the interpreter's path)."""
-    if address is None:
-        return None
+def _cluster(args: argparse.Namespace) -> dict[str, Any]:
+    """``ray.init``'s arguments: on a cluster, ship this repository's packages to the workers;
+    a local Ray shares the file system, and gets a CPU per runner even beyond the cores (each
+    runner asks for one: more runners than cores would otherwise wait for ever)."""
+    if args.address is None:
+        return {"num_cpus": max(os.cpu_count() or 1, args.num_env_runners)}
     root = AGENTS.parent
-    return {"py_modules": [str(root / "agents"), str(root / "skidsteer_env")]}
+    modules = [str(root / "agents"), str(root / "skidsteer_env")]
+    return {"address": args.address, "runtime_env": {"py_modules": modules}}
 
 
 def _progress(result: dict[str, Any], steps: int, wall: float) -> dict[str, Any]:

@@ -69,7 +69,7 @@ def test_vehicle_k_over_all_runners_is_seeded_seed_plus_1000_k():
 
 
 def _steps(run) -> list[int]:
-    return [json.loads(line)["steps"] for line in (run / "progress.jsonl").read_text().split()]
+    return [json.loads(line)["steps"] for line in (run / "progress.jsonl").read_text().splitlines()]
 
 
 @pytest.mark.slow("starts a local Ray with 2 env runners and trains PPO twice (~1-2 min)")
@@ -87,11 +87,16 @@ def test_ppo_trains_checkpoints_resumes_and_the_policy_drives(tmp_path):
     assert (saved / "rllib_checkpoint.json").is_file()
     before = rllib.RLlibPolicy(saved)
 
-    assert rllib.main([*TINY, "--total-timesteps", "400", "--resume", str(saved),
-                       "--out", str(run)]) == 0  # fmt: skip
+    # resumed with the runner's vehicles sampled in the driver: no second start of runners
+    more = [*TINY, "--num-env-runners", "0", "--total-timesteps", "400"]
+    assert rllib.main([*more, "--resume", str(saved), "--out", str(run)]) == 0
     steps = _steps(run)
     assert steps[-1] >= 400 and steps[len(first)] > first[-1]  # went on from the checkpoint
     after = rllib.RLlibPolicy(run / "final")
+    # the observation statistics went on from the checkpoint's (a fresh filter would hold the
+    # resumed run's ~200 observations only)
+    pushes = [p.filter.running_stats.num_pushes for p in (before, after)]
+    assert pushes[1] >= pushes[0] + 100
 
     env = gym.make("SkidSteer/CourseFollowing-v0", course="random", random_length=100.0,
                    max_episode_time=5.0, random_difficulty=0.5)  # fmt: skip
