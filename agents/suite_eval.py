@@ -6,7 +6,7 @@ over the cases of ``assets/suites/validation.yaml``: procedural courses from the
 range, never drawn in training nor in the held-out benchmark suite
 (:mod:`skidsteer_env.courses.procedural`), so the checkpoint is chosen on courses the
 benchmark does not use. Each case's episode has the case's conditions
-(:mod:`skidsteer_env.bench.suite`) over the training options, without the training's
+(:mod:`skidsteer_env.courses.suites`) over the training options, without the training's
 randomisation ranges (the evaluation is the same episode set every time).
 """
 
@@ -25,7 +25,7 @@ def case_options(
     """The options of ``case``'s environment: training's on the case's course (its first
     ``max_distance`` m; None: whole), without its randomisation, with the case's own options
     over them."""
-    from skidsteer_env.bench.protocol import merged_options
+    from skidsteer_env.courses.suites import merged_options
 
     base = dict(env_kwargs) | {"course": case.course, "max_distance": max_distance,
                                "randomise": {}}  # fmt: skip
@@ -40,7 +40,7 @@ class SuiteEvalEnv(gym.Env):
         max_distance: float | None = None,
     ) -> None:  # fmt: skip
         import skidsteer_env.envs  # noqa: F401  (registers the environment)
-        from skidsteer_env.bench.suite import load_suite
+        from skidsteer_env.courses.suites import load_suite
 
         loaded = load_suite(suite)
         self.cases = list(loaded.cases) * loaded.case_episodes

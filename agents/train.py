@@ -480,7 +480,7 @@ def _eval_kwargs(cfg: TrainSettings) -> dict[str, Any]:
     (with ``eval_suite``: on the suite's first case, to check them)."""
     if cfg.eval_suite is not None:
         from agents.suite_eval import case_options
-        from skidsteer_env.bench.suite import load_suite
+        from skidsteer_env.courses.suites import load_suite
 
         suite = load_suite(cfg.eval_suite)
         if not suite.cases:
@@ -514,7 +514,7 @@ def _eval_episodes(cfg: TrainSettings) -> int:
         return cfg.eval_episodes
     if cfg.eval_suite is None:
         return 2
-    from skidsteer_env.bench.suite import load_suite
+    from skidsteer_env.courses.suites import load_suite
 
     suite = load_suite(cfg.eval_suite)
     return len(suite.cases) * suite.case_episodes

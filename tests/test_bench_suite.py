@@ -12,10 +12,11 @@ import yaml
 
 from skidsteer_env.bench import Settings, stats
 from skidsteer_env.bench.analysis import strata
-from skidsteer_env.bench.suite import SHIPPED, load_suite, suite_path, suite_settings
+from skidsteer_env.bench.suite import SHIPPED, suite_settings
 from skidsteer_env.cli import main
 from skidsteer_env.courses import procedural
 from skidsteer_env.courses.procedural import parse_procedural_id
+from skidsteer_env.courses.suites import load_suite, suite_path
 
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from skidsteer_env.courses.suites import merged_options
 from skidsteer_env.power.system import J_PER_KWH
 
 # Within the training randomisation of the shipped policies (agents/ppo_residual.yaml): chassis
@@ -68,16 +69,6 @@ class Settings:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self) | {"policies": list(self.policies), "courses": list(self.courses)}
-
-
-def merged_options(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    """Environment options ``over`` on ``base``: a mapping in both (``randomise``, ``overrides``,
-    ...) merged key by key, anything else replaced."""
-    out = dict(base)
-    for key, value in over.items():
-        both = isinstance(value, dict) and isinstance(out.get(key), dict)
-        out[key] = out[key] | value if both else value
-    return out
 
 
 @dataclass(frozen=True)

@@ -1,12 +1,7 @@
-"""Benchmark suites: a fixed set of courses and conditions that any policy is run over.
-
-A suite file (``assets/suites/<name>.yaml``, or a path) names built-in courses driven whole for
-``episodes`` seeds each, and procedural *cases*: a procedural course id
-(``procedural:SEED:DIFFICULTY:LENGTH_M``) with environment options of its own over the
-protocol's (heavier chassis, wider friction and soil-strength draws, observation noise), each
-driven for ``episodes`` seeds. ``skidsteer bench --suite NAME`` turns it into the benchmark's
-:class:`~skidsteer_env.bench.protocol.Settings`; everything else (pairing, store, resume,
-statistics) is the benchmark's own.
+"""Benchmark suites as benchmarks: a suite file (:mod:`skidsteer_env.courses.suites`: named
+courses driven whole and procedural cases with environment options of their own) becomes the
+benchmark's :class:`~skidsteer_env.bench.protocol.Settings` (``skidsteer bench --suite NAME``);
+everything else (pairing, store, resume, statistics) is the benchmark's own.
 
 The shipped suites are written by :func:`heldout_suite` and :func:`validation_suite` (a test
 checks the files are what these functions write): ``heldout`` holds the seven military
@@ -22,65 +17,14 @@ import os
 from pathlib import Path
 from typing import Any
 
-from pydantic import Field
-
-from skidsteer_env.config.base import Section, load_yaml, validate
+from skidsteer_env.courses.suites import SUITE_DIR, SuiteConfig, load_suite
 from skidsteer_env.errors import ConfigError
 from skidsteer_env.io import asset_path
 
-SUITE_DIR = ("suites",)
+__all__ = ["SHIPPED", "load_suite", "suite_settings", "write_shipped"]
+
 DIFFICULTIES = (0.1, 0.3, 0.5, 0.7, 0.9)
 CASE_LENGTH_M = 400.0
-
-
-class Case(Section):
-    """A procedural course and the environment options it runs with."""
-
-    course: str = Field(description="procedural:SEED:DIFFICULTY:LENGTH_M (or any course id)")
-    conditions: str = Field("nominal", description="the case's condition set, a label")
-    options: dict[str, Any] = Field(default_factory=dict, description="environment options")
-
-
-class SuiteConfig(Section):
-    """A suite file: named courses (whole) and procedural cases."""
-
-    name: str
-    description: str = ""
-    courses: list[str] = Field(default_factory=list, description="built-in course ids, whole")
-    course_episodes: int = Field(10, ge=1, le=1000, description="seeds per named course")
-    cases: list[Case] = Field(default_factory=list)
-    case_episodes: int = Field(1, ge=1, le=1000, description="seeds per procedural case")
-
-
-def suite_path(name_or_path: str | os.PathLike) -> Path:
-    """A shipped suite's file (``heldout``, ``validation``) or a YAML path."""
-    text = os.fspath(name_or_path)
-    shipped = asset_path(*SUITE_DIR, f"{text}.yaml")
-    if shipped.is_file():
-        return shipped
-    path = Path(text)
-    if path.suffix in (".yaml", ".yml"):
-        return path
-    names = sorted(p.stem for p in asset_path(*SUITE_DIR).glob("*.yaml"))
-    raise ConfigError(text, "suite", "no such suite", ", ".join(names) + " or a YAML path")
-
-
-def load_suite(name_or_path: str | os.PathLike) -> SuiteConfig:
-    """The validated suite; each course id is loaded once to check it (ConfigError naming the
-    file and the case)."""
-    from skidsteer_env.courses import load_course
-
-    path = suite_path(name_or_path)
-    suite = validate(SuiteConfig, load_yaml(path), str(path))
-    if not suite.courses and not suite.cases:
-        raise ConfigError(str(path), "courses", "the suite has no course", "courses or cases")
-    for i, course in enumerate([*suite.courses, *(c.course for c in suite.cases)]):
-        try:
-            load_course(course)
-        except ConfigError as exc:
-            raise ConfigError(str(path), f"course {i} ({course})", f"{exc.key}: {exc.problem}",
-                              exc.allowed) from None  # fmt: skip
-    return suite
 
 
 def suite_settings(suite: SuiteConfig, policies: tuple[str, ...], seed: int = 0, **shared: Any):
