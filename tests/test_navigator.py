@@ -109,6 +109,22 @@ def test_navigator_on_a_closed_loop_starts_at_the_start(prototype):
     assert not nav.done
 
 
+def test_locate_follows_the_vehicle_along_a_path_that_comes_back(prototype):
+    """A hairpin, 100 m out and 100 m back 4 m beside: a point 1.5 m off the outward leg is
+    2.5 m off the return leg. Located step by step along the way (the search moves on with
+    each place found), it lies on the return leg; the plain projection puts it on the first."""
+    out = np.c_[np.linspace(0.0, 100.0, 101), np.zeros(101)]
+    back = np.c_[np.linspace(100.0, 0.0, 101), np.full(101, 4.0)]
+    path = Path(np.vstack([out, back]))
+    nav = Navigator(path, prototype, speed=5.0)
+    for x, y in [*out[::5], *back[:71:5]]:  # the way, to 30 m from the end
+        nav.locate(float(x), float(y))
+    on_the_way_back = nav.locate(30.0, 1.5)
+    assert on_the_way_back.s == pytest.approx(100.0 + 4.0 + 70.0)
+    assert on_the_way_back.lateral == pytest.approx(2.5)  # left of the return leg
+    assert path.project(30.0, 1.5).s == pytest.approx(30.0)
+
+
 def _state(v: float, yaw_rate: float, left: float, right: float) -> SimpleNamespace:
     """A vehicle state with forward speed ``v`` (m/s), ``yaw_rate`` (rad/s) and the wheels of
     each side turning at the surface speeds ``left``, ``right`` (m/s)."""

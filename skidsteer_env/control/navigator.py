@@ -28,7 +28,7 @@ import numpy as np
 
 from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.config.vehicle import VehicleConfig, wheel_centre_design
-from skidsteer_env.control.path import Path, wrap_angle
+from skidsteer_env.control.path import Path, Projection, wrap_angle
 from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.wheels import WHEELS
 
@@ -94,6 +94,13 @@ class Navigator:
         """True once the vehicle has reached the end of the path."""
         return self.errors.s >= self.path.length - 0.5
 
+    def locate(self, x: float, y: float) -> Projection:
+        """Where the point (``x``, ``y``) m lies on the path, searched near the last place found
+        (a control step's, or the last ``locate``'s): the search moves on with it."""
+        proj = self.path.project(x, y, self._s_hint)
+        self._s_hint = proj.s
+        return proj
+
     def target_speed(self, s: float, lookahead: float) -> float:
         """User speed (or profile), lowered for the sharpest curve within the look-ahead."""
         v = self.path.speed_at(s, self.speed)
@@ -143,8 +150,7 @@ class Navigator:
         x, y = float(state.position[0]), float(state.position[1])
         yaw = float(state.rpy[2])
         v = float(state.velocity_body[0])
-        proj = self.path.project(x, y, self._s_hint)
-        self._s_hint = proj.s
+        proj = self.locate(x, y)
         lookahead = max(cfg.lookahead_min, cfg.lookahead_time * abs(v))
         target = self.path.point_at(proj.s + lookahead)
         dx, dy = target[0] - x, target[1] - y

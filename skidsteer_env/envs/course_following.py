@@ -439,8 +439,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
     def _update_tracking(self) -> None:
         """Locate the vehicle on the path (the navigator's projection and errors)."""
         nav, st = self.navigator, self.sim.state
-        proj = nav.path.project(float(st.position[0]), float(st.position[1]), nav._s_hint)
-        nav._s_hint = proj.s
+        proj = nav.locate(float(st.position[0]), float(st.position[1]))
         nav.errors.s = proj.s
         nav.errors.cross_track = proj.lateral
         nav.errors.heading = wrap_angle(float(st.rpy[2]) - proj.heading)
