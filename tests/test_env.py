@@ -193,7 +193,7 @@ def test_residual_actions_change_the_drive_within_their_scale():
     env = gym.make(ENV_ID, action_type="residual", residual_scale=0.1, **SHORT)
     env.reset(seed=0)
     sim = env.unwrapped.sim
-    base = env.unwrapped._base_torque.copy()
+    base = env.unwrapped.action_type.base_torque.copy()
     env.step(np.array([1.0, -1.0], dtype=np.float32))
     max_torque = sim.cfg.drive.max_wheel_torque
     requested = WHEELS.side_values(sim.command.wheel_torque)
@@ -424,8 +424,7 @@ def _mirrored_starts(**kwargs):
         lateral, turn = 0.4 * side, math.radians(3.0) * side
         u.sim.reset(seed=1, x=x - math.sin(yaw) * lateral, y=y + math.cos(yaw) * lateral,
                     yaw=yaw + turn, speed=3.0)  # fmt: skip
-        u._update_tracking()
-        u._s_prev = u.navigator.errors.s
+        u.task.start(u.sim.state)
     return envs
 
 

@@ -26,10 +26,12 @@ from skidsteer_env.config.checked import (
 )
 from skidsteer_env.config.course import MAX_SPEED_M_S
 from skidsteer_env.config.vehicle import VehicleConfig
+from skidsteer_env.envs.actions import ACTION_CLASSES
+from skidsteer_env.envs.observations import OBSERVATION_EXTRAS
 from skidsteer_env.errors import ConfigError
 
 SOURCE = "SkidSteer/CourseFollowing-v0"
-ACTION_TYPES = ("sides", "six", "residual")
+ACTION_TYPES = tuple(ACTION_CLASSES)  # sides, six, residual
 MIN_DISTANCE_M = 10.0  # two vehicle lengths: a shorter stretch is no episode
 MAX_DISTANCE_M = 100_000.0
 MAX_EPISODE_TIME_S = 86_400.0
@@ -38,7 +40,6 @@ MAX_REWARD_WEIGHT = 1000.0
 MAX_RANDOMISATION = 0.9
 RENDER_SIZE = (16, 4096)  # pixels, each side
 MAX_OBSERVATION_NOISE = 1.0  # standard deviation, in the observation's scaled units
-OBSERVATION_EXTRAS = ("previous_action", "speed_ahead", "error_integrals")  # optional entries
 
 
 class OptionSection(CheckedSection):

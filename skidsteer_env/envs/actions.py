@@ -1,0 +1,125 @@
+"""The action types of ``SkidSteer/CourseFollowing-v0`` (its ``action_type`` option): each maps
+an action in [-1, 1] to the six wheel torques requested of the motors (N m; negative: braking,
+which the power system regenerates) and declares its action space, the permutation that gives an
+action's left-right mirror image, and the observation blocks it adds.
+
+* ``sides`` (:class:`SidesAction`): left and right torque, x ``max_wheel_torque``, the same on the
+  three wheels of a side;
+* ``six`` (:class:`SixAction`): one per wheel (LF LM LR RF RM RR), x ``max_wheel_torque``;
+* ``residual`` (:class:`ResidualAction`): left and right corrections, x ``residual_scale *
+  max_wheel_torque``, added to the waypoint navigator's own torques (residual policy learning,
+  Silver et al. 2018, arXiv:1812.06298: the agent starts from the classical controller and learns
+  corrections to it; a zero action drives exactly as the navigator does). The navigator's
+  torques this step are in the observation (block ``navigator_torque``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+
+from skidsteer_env.envs.observations import WHEEL_MIRROR, Block
+from skidsteer_env.wheels import WHEELS
+
+
+class ActionType:
+    """An action type: ``size`` values in [-1, 1]; ``swap``: the mirror image of an action is
+    ``action[..., swap]``; ``blocks``: the observation entries it adds."""
+
+    name: ClassVar[str]
+    size: ClassVar[int]
+    swap: ClassVar[tuple[int, ...]]
+    blocks: ClassVar[tuple[Block, ...]] = ()
+
+    @property
+    def space(self) -> gym.spaces.Box:
+        """The action space, Box [-1, 1] of ``size`` float32."""
+        return gym.spaces.Box(-1.0, 1.0, shape=(self.size,), dtype=np.float32)
+
+    def checked(self, action: Any) -> np.ndarray:
+        """The action as float32 (size,), clipped to [-1, 1]; a ValueError for a wrong size or
+        a non-finite value (before anything reaches the physics)."""
+        try:
+            a = np.asarray(action, dtype=np.float32)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"action must be {self.size} numbers in [-1, 1], got {action!r}"
+            ) from None
+        if a.size != self.size:
+            raise ValueError(f"action must be {self.size} numbers in [-1, 1], got shape {a.shape}")
+        values = a.ravel().tolist()
+        if not all(map(math.isfinite, values)):
+            raise ValueError(f"action must be finite numbers in [-1, 1], got {values}")
+        # np.clip's values for a fraction of its call (its Python dispatch)
+        return np.minimum(np.maximum(a.reshape(self.size), -1.0), 1.0)
+
+    def plan(self, task: Any, state: Any, dt: float) -> None:
+        """Prepare for the next action from the vehicle ``state`` (a step of ``dt`` s ahead) and
+        the ``task`` (``envs.task.CourseTask``); nothing, but for the residual."""
+
+    def wheel_torque(self, a: np.ndarray, max_torque: float) -> np.ndarray:
+        """The wheel torques (6,) N m of the checked action ``a``, each within
+        ``max_torque``."""
+        raise NotImplementedError
+
+
+class SidesAction(ActionType):
+    """Left and right torque, the same on a side's three wheels."""
+
+    name, size, swap = "sides", 2, (1, 0)
+
+    def wheel_torque(self, a: np.ndarray, max_torque: float) -> np.ndarray:
+        return (a.astype(float) * max_torque)[WHEELS.side]
+
+
+class SixAction(ActionType):
+    """One torque per wheel, LF LM LR RF RM RR."""
+
+    name, size, swap = "six", 6, WHEEL_MIRROR
+
+    def wheel_torque(self, a: np.ndarray, max_torque: float) -> np.ndarray:
+        return a.astype(float) * max_torque
+
+
+def _navigator_share(env: Any) -> np.ndarray:
+    return env.action_type.base_torque / env.sim.cfg.drive.max_wheel_torque
+
+
+class ResidualAction(ActionType):
+    """Left and right corrections of ``scale`` x the maximum torque, on the navigator's own."""
+
+    name, size, swap = "residual", 2, (1, 0)
+    blocks = (
+        Block("navigator_torque", "the navigator's torques now, left, right", (1.0, 1.0),
+              "N m", _navigator_share, (1.0, 1.0), (1, 0), sensed=False,
+              scale_note="/ max_wheel_torque"),
+    )  # fmt: skip
+
+    def __init__(self, scale: float) -> None:
+        self.scale = scale
+        self.base_torque = np.zeros(2)  # the navigator's (left, right) torque this step, N m
+
+    def plan(self, task: Any, state: Any, dt: float) -> None:
+        """The navigator's torques for ``state`` (its command keeps the task's speed target)."""
+        cmd = task.navigator.command(state, dt)
+        task.errors.speed_target = task.speed_target
+        self.base_torque = WHEELS.side_values(cmd.wheel_torque)
+
+    def wheel_torque(self, a: np.ndarray, max_torque: float) -> np.ndarray:
+        torque = self.base_torque + self.scale * (a.astype(float) * max_torque)
+        return np.minimum(np.maximum(torque, -max_torque), max_torque)[WHEELS.side]
+
+
+ACTION_CLASSES: dict[str, type[ActionType]] = {
+    c.name: c for c in (SidesAction, SixAction, ResidualAction)
+}
+
+
+def make_action_type(name: str, residual_scale: float = 0.2) -> ActionType:
+    """The action type called ``name`` (``residual_scale``: the residual's)."""
+    if name == "residual":
+        return ResidualAction(residual_scale)
+    return ACTION_CLASSES[name]()

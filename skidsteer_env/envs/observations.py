@@ -1,0 +1,223 @@
+"""The observation of ``SkidSteer/CourseFollowing-v0`` as blocks: each block is a named quantity
+of a few entries with its scale (each entry is the quantity divided by it) and the sign each entry
+takes in the left-right mirror image (with the swap of left and right entries, where it has them).
+The observation is the blocks' concatenation, and :class:`ObservationLayout` derives from the
+same blocks the ``observation_structure`` (name -> size, as Gymnasium's MuJoCo environments
+give) and the mirror maps, so the three cannot disagree.
+
+A block reads its quantity from the environment (a ``CourseFollowingEnv`` after ``reset``:
+``sim``, ``task``, ``path``, ``action_type``, ``previous_action``). Blocks marked ``sensed``
+come first: observation noise applies to them, and to nothing after them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from operator import attrgetter
+from typing import Any, Protocol
+
+import numpy as np
+
+from skidsteer_env.envs.task import INTEGRAL_LIMITS
+from skidsteer_env.wheels import WHEELS
+
+LOOKAHEAD_M = (5.0, 10.0, 15.0, 20.0, 25.0)  # the look-ahead points along the path, m
+LOOKAHEAD = np.array(LOOKAHEAD_M)
+OBSERVATION_LIMIT = 10.0  # each entry is clipped to +-this
+OBSERVATION_EXTRAS = ("previous_action", "speed_ahead", "error_integrals")  # optional blocks
+# each wheel's mirror image: the wheel of the other side on the same axle (LF <-> RF, ...)
+WHEEL_MIRROR = tuple(WHEELS.index({"L": "R", "R": "L"}[n[0]] + n[1:]) for n in WHEELS.names)
+
+
+@dataclass(frozen=True)
+class Block:
+    """``len(scale)`` entries of the observation: ``read(env)`` divided entry by entry by
+    ``scale`` (in ``unit``). In the mirror image entry ``i`` of the block is entry ``swap[i]``
+    (None: itself) times ``mirror[i]``."""
+
+    name: str
+    quantity: str  # what the entries are, for the tables
+    scale: tuple[float, ...]
+    unit: str
+    read: Callable[[Any], Any]  # env -> the quantity, (size,) or a scalar
+    mirror: tuple[float, ...]
+    swap: tuple[int, ...] | None = None
+    sensed: bool = True  # observation noise applies
+    scale_note: str = ""  # the table's scale, where the tuple does not say it
+
+    def __post_init__(self) -> None:
+        if len(self.mirror) != len(self.scale) or len(self.swap or self.scale) != len(self.scale):
+            raise ValueError(f"block {self.name!r}: scale, mirror and swap differ in size")
+
+    @property
+    def size(self) -> int:
+        return len(self.scale)
+
+
+def _yaw_rate(env: Any) -> float:
+    return env.sim.state.omega_body[2]
+
+
+def _velocity(env: Any) -> tuple[float, float]:
+    vb = env.sim.state.velocity_body
+    return vb[0], vb[1]
+
+
+def _attitude(env: Any) -> tuple[float, float]:
+    rpy = env.sim.state.rpy
+    return rpy[0], rpy[1]
+
+
+def _attitude_rate(env: Any) -> tuple[float, float]:
+    om = env.sim.state.omega_body
+    return om[0], om[1]
+
+
+def _look_ahead(env: Any) -> np.ndarray:
+    """The path at :data:`LOOKAHEAD_M` ahead of the vehicle's place on it, in the body frame:
+    (10,), x and y of each point, m."""
+    st = env.sim.state
+    position = st.position
+    rel = env.path.points_from(env.task.errors.s, LOOKAHEAD, float(position[0]),
+                               float(position[1]))  # fmt: skip
+    yaw = float(st.rpy[2])
+    cos, sin = math.cos(yaw), math.sin(yaw)
+    rotation = np.array([[cos, -sin], [sin, cos]])  # world to body, for row vectors on its left
+    return (rel @ rotation).ravel()
+
+
+def _soc(env: Any) -> float:
+    power = env.sim.power
+    return power.battery.soc if power is not None else 1.0
+
+
+def _speed_ahead(env: Any) -> np.ndarray:
+    return env.path.speeds_at(env.task.errors.s + LOOKAHEAD, env.target_speed)
+
+
+SENSED_BLOCKS: tuple[Block, ...] = (
+    Block("velocity", "body-frame velocity forward, left", (25.0, 5.0), "m/s", _velocity,
+          (1.0, -1.0)),
+    Block("yaw_rate", "yaw rate", (1.0,), "rad/s", _yaw_rate, (-1.0,)),
+    Block("attitude", "roll, pitch", (0.5, 0.5), "rad", _attitude, (-1.0, 1.0)),
+    Block("attitude_rate", "roll rate, pitch rate", (1.0, 1.0), "rad/s", _attitude_rate,
+          (-1.0, 1.0)),
+    Block("cross_track", "lateral error (+ left of the path)", (5.0,), "m",
+          attrgetter("task.errors.cross_track"), (-1.0,)),
+    Block("heading_error", "heading error", (math.pi,), "rad",
+          attrgetter("task.errors.heading"), (-1.0,)),
+    Block("look_ahead", "the path 5, 10, 15, 20, 25 m ahead, body-frame x, y",
+          (30.0,) * 10, "m", _look_ahead, (1.0, -1.0) * 5),
+    Block("speed_target", "speed target where the vehicle is", (25.0,), "m/s",
+          attrgetter("task.speed_target"), (1.0,)),
+    Block("wheel_speeds", "wheel speeds LF..RR", (60.0,) * 6, "rad/s",
+          attrgetter("sim.state.wheel_speed"), (1.0,) * 6, WHEEL_MIRROR),
+    Block("soc", "battery state of charge (0..1)", (1.0,), "", _soc, (1.0,)),
+)  # fmt: skip
+SENSED_SIZE = sum(b.size for b in SENSED_BLOCKS)  # 27: the entries observation noise applies to
+
+
+def extra_block(name: str, n_act: int, action_swap: tuple[int, ...]) -> Block:
+    """The ``observation_extras`` block ``name`` with ``n_act`` actions that the mirror image
+    permutes by ``action_swap``."""
+    # fmt: off
+    if name == "previous_action":
+        return Block(name, "the last action (0 at the start); 6 entries with six",
+                     (1.0,) * n_act, "", attrgetter("previous_action"), (1.0,) * n_act,
+                     action_swap, sensed=False)
+    if name == "speed_ahead":
+        return Block(name, "the speed target at the look-ahead points", (25.0,) * 5, "m/s",
+                     _speed_ahead, (1.0,) * 5, sensed=False)
+    if name == "error_integrals":
+        return Block(name, "speed and lateral error integrals (below)", INTEGRAL_LIMITS, "",
+                     attrgetter("task.integrals"), (1.0, -1.0), sensed=False,
+                     scale_note="/ 10 m/s s, 5 m s")
+    # fmt: on
+    raise ValueError(f"unknown observation extra {name!r}")  # options.py checks them first
+
+
+class Acting(Protocol):
+    """What the layout needs of an action type (``envs.actions``)."""
+
+    size: int
+    swap: tuple[int, ...]
+    blocks: tuple[Block, ...]
+
+
+class ObservationLayout:
+    """The observation made of ``SENSED_BLOCKS``, the action type's blocks and the extras."""
+
+    def __init__(self, action: Acting, extras: Iterable[str] = ()) -> None:
+        extra = tuple(extra_block(n, action.size, action.swap) for n in extras)
+        self.blocks: tuple[Block, ...] = (*SENSED_BLOCKS, *action.blocks, *extra)
+        if any(b.sensed for b in self.blocks[len(SENSED_BLOCKS) :]):
+            raise ValueError("only the leading SENSED_BLOCKS are sensed (noise covers them)")
+        self.size = sum(b.size for b in self.blocks)
+        self.scale = np.concatenate([b.scale for b in self.blocks])
+        edges = np.cumsum([0, *(b.size for b in self.blocks)]).tolist()
+        self._slices = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        # (read, where) per block; an index for one entry (a scalar's store is the cheaper)
+        self._reads = [(b.read, w.start if b.size == 1 else w)
+                       for b, w in zip(self.blocks, self._slices, strict=True)]  # fmt: skip
+        self.action_swap = np.array(action.swap)
+
+    @property
+    def structure(self) -> dict[str, int]:
+        """Block name -> its number of entries, in order."""
+        return {b.name: b.size for b in self.blocks}
+
+    def observe(self, env: Any, noise: np.random.Generator | None, std: float) -> np.ndarray:
+        """The observation of ``env`` now, float32 (size,): each block's quantity over its
+        scale, the sensed ones plus Gaussian noise of ``std`` (drawn from ``noise``, if given),
+        clipped to +-:data:`OBSERVATION_LIMIT`."""
+        raw = np.empty(self.size)
+        for read, where in self._reads:
+            raw[where] = read(env)
+        obs = np.divide(raw, self.scale, out=raw)
+        if noise is not None:
+            obs[:SENSED_SIZE] += noise.normal(0.0, std, SENSED_SIZE)
+        # np.clip's values for a fraction of its call (its Python dispatch)
+        np.minimum(np.maximum(obs, -OBSERVATION_LIMIT, out=obs), OBSERVATION_LIMIT, out=obs)
+        return obs.astype(np.float32)
+
+    def mirror_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(perm, sign, action_perm)``: the mirror image of an observation is
+        ``obs[..., perm] * sign``, of an action ``action[..., action_perm]``."""
+        perm: list[int] = []
+        for block, where in zip(self.blocks, self._slices, strict=True):
+            local = block.swap if block.swap is not None else range(block.size)
+            perm.extend(where.start + i for i in local)
+        sign = np.concatenate([b.mirror for b in self.blocks])
+        return np.array(perm), sign, self.action_swap.copy()
+
+
+def table(blocks: Iterable[Block], start: int | None = 0) -> str:
+    """Markdown rows (entries, block, quantity, scale, mirror) of ``blocks``: their indices
+    from ``start``, or (None) their sizes."""
+    rows, n = [], start or 0
+    for b in blocks:
+        where = str(n) if b.size == 1 else f"{n}-{n + b.size - 1}"
+        where = f"+{b.size}" if start is None else where
+        scales = ", ".join(dict.fromkeys("pi" if s == math.pi else f"{s:g}" for s in b.scale))
+        plain = scales == "1" and b.unit in ("", "1")
+        scale = b.scale_note or ("1" if plain else f"/ {scales} {b.unit}")
+        rows.append(f"| {where} | `{b.name}` | {b.quantity} | {scale} | {_mirror_text(b)} |")
+        n += b.size
+    return "\n".join(rows)
+
+
+def _mirror_text(b: Block) -> str:
+    """How the mirror image changes a block: ``swap`` (left and right entries exchange), or the
+    signs of its entries (a repeating pair once, with its count)."""
+    signs = ["+" if m > 0 else "-" for m in b.mirror]
+    swap = "swap" if b.swap is not None else ""
+    if set(signs) == {"+"}:
+        return swap or "+"
+    if set(signs) == {"-"}:
+        return f"{swap} -".strip()
+    pair = signs[:2]
+    if len(signs) > 2 and signs == pair * (len(signs) // 2):
+        return f"{swap} ({' '.join(pair)}) x {len(signs) // 2}".strip()
+    return f"{swap} {' '.join(signs)}".strip()

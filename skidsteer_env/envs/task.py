@@ -1,0 +1,157 @@
+"""The course-following task: where the vehicle is on the path (progress, lateral and heading
+errors, the speed target there, the error integrals), when an episode ends, and what a step
+earns. ``CourseFollowing-v0`` asks it after every step; it reads the simulator and never acts
+on it, so a driver other than the environment can ask it the same (make it after
+``Simulator.reset``, call :meth:`CourseTask.start`, then :meth:`CourseTask.step` after each
+control step).
+
+Ends: the same as ``skidsteer run``'s (``scenarios.course_run.RunMonitor``): completed (within
+0.5 m of ``target_length``), rollover, left the course, stuck, each terminating the episode; the
+time limit truncates it. A state gone non-finite or unphysical (``skidsteer_env.health``)
+terminates it as a ``numerical failure`` before anything else is read.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from skidsteer_env.control.navigator import Navigator, TrackingErrors
+from skidsteer_env.control.path import Path, wrap_angle
+from skidsteer_env.envs.rewards import Reward, StepMeasures
+from skidsteer_env.health import state_problem
+from skidsteer_env.scenarios.course_run import RunMonitor
+
+NUMERICAL_FAILURE = "numerical failure"
+TIME_LIMIT = "time limit"
+SPEED_RANGE_M_S = (0.5, 25.0)  # speed targets are kept within this
+INTEGRAL_LIMITS = (10.0, 5.0)  # the error integrals' clamps: speed (m/s) x s, lateral (m) x s
+
+
+class StepOutcome(NamedTuple):
+    """What a step earned and whether it ended the episode."""
+
+    terms: dict[str, float]  # the reward terms (``envs.rewards``)
+    reward: float  # their sum
+    terminated: bool
+    truncated: bool
+    reason: str | None  # why it ended (``RunMonitor.reason``, or NUMERICAL_FAILURE), else None
+    problem: str | None = None  # a numerical failure: what was unphysical
+
+
+def episode_path(path: Path, scale: float, target_speed: float | None,
+                 speed_profile: Any = None) -> Path:  # fmt: skip
+    """The course ``path`` with an episode's speed profile (m/s per waypoint: the course's, or
+    ``speed_profile`` ((s m, v m/s), ...) if given, scaled by ``scale`` and kept within
+    :data:`SPEED_RANGE_M_S`), or with none when ``target_speed`` holds everywhere."""
+    if target_speed is not None:
+        return Path(path.points)
+    speeds = path.speeds
+    if speed_profile is not None:
+        s_v = np.asarray(speed_profile, dtype=float)
+        speeds = np.interp(path.s, s_v[:, 0], s_v[:, 1])
+    if speeds is None:
+        return Path(path.points)
+    return Path(path.points, np.clip(speeds * scale, *SPEED_RANGE_M_S))
+
+
+class CourseTask:
+    """Follow ``navigator.path`` to ``target_length`` m within ``time_limit`` s at the speed
+    target (the path's profile, ``target_speed`` where it has none), earning the reward terms
+    weighted by ``weights`` (:class:`~skidsteer_env.envs.options.RewardWeights`).
+
+    The errors are the navigator's (``navigator.errors``): the navigator's own commands and
+    :class:`RunMonitor` read them where the task writes them."""
+
+    def __init__(self, navigator: Navigator, target_speed: float, target_length: float,
+                 time_limit: float, weights: Any) -> None:  # fmt: skip
+        self.navigator, self.path = navigator, navigator.path
+        self.target_speed, self.target_length = target_speed, target_length
+        self.reward = Reward(weights)
+        self.monitor = RunMonitor(navigator, target_length, time_limit, check_every=None)
+        self.integrals = np.zeros(2)  # speed error (m/s) x s, lateral error (m) x s
+        self.bus_energy_j = 0.0  # drawn from the bus since the start
+        self._target_at = (math.nan, math.nan)  # (s m, speed target m/s there)
+        self._s_prev = 0.0
+
+    @property
+    def errors(self) -> TrackingErrors:
+        return self.navigator.errors
+
+    @property
+    def speed_target(self) -> float:
+        """The speed target (m/s) where the vehicle is on the path (looked up once for each
+        place: a step asks for it several times)."""
+        s = self.errors.s
+        if s != self._target_at[0]:  # (NaN at the start of an episode)
+            self._target_at = (s, self.path.speed_at(s, self.target_speed))
+        return self._target_at[1]
+
+    def start(self, state: Any) -> None:
+        """Begin the episode from the vehicle ``state`` (a :class:`VehicleState`): progress is
+        counted from where it is now."""
+        self.locate(state)
+        self._s_prev = self.errors.s
+
+    def locate(self, state: Any) -> None:
+        """Locate the vehicle ``state`` on the path: the errors and the speed target there."""
+        e, position = self.errors, state.position
+        proj = self.navigator.locate(float(position[0]), float(position[1]))
+        e.s, e.cross_track = proj.s, proj.lateral
+        e.heading = wrap_angle(float(state.rpy[2]) - proj.heading)
+        e.speed_target = self.speed_target
+
+    def step(self, sim: Any, action: np.ndarray, previous: np.ndarray, dt: float) -> StepOutcome:
+        """The outcome of a control step of ``dt`` s that applied ``action`` after ``previous``
+        (as the policy gave them) and left the simulator ``sim`` where it is now."""
+        problem = state_problem(sim)
+        if problem is not None:
+            terms = self.reward.failure()
+            return StepOutcome(terms, float(terms["terminal"]), True, False, NUMERICAL_FAILURE,
+                               problem)  # fmt: skip
+        bus = sim.power.bus_power_w if sim.power is not None else 0.0
+        energy_j = max(bus, 0.0) * dt
+        self.bus_energy_j += energy_j
+        self.locate(sim.state)
+        e, st = self.errors, sim.state
+        gained = e.s - self._s_prev
+        change = float(np.add.reduce((action - previous) ** 2))
+        m = StepMeasures(gained, self.speed_target * dt, abs(e.cross_track), abs(e.heading),
+                         energy_j, float(st.rpy[0]), float(st.rpy[1]), change)  # fmt: skip
+        self._s_prev = e.s
+        self._integrate(gained, dt)
+        ended = self.monitor(sim)
+        truncated = ended and self.monitor.reason == TIME_LIMIT
+        terminated = ended and not truncated
+        terms = self.reward(m, self.monitor.reason if terminated else None)
+        reason = self.monitor.reason if ended else None
+        return StepOutcome(terms, float(sum(terms.values())), terminated, truncated, reason)
+
+    def _integrate(self, gained: float, dt: float) -> None:
+        """Add a step of ``dt`` s that gained ``gained`` m to the error integrals (speed error,
+        m/s x s; lateral error, m x s), each clamped to +-its limit."""
+        errors = (self.speed_target - gained / dt, self.errors.cross_track)
+        for k, (error, limit) in enumerate(zip(errors, INTEGRAL_LIMITS, strict=True)):
+            self.integrals[k] = min(max(self.integrals[k] + error * dt, -limit), limit)
+
+    def info(self, state: Any, terms: dict[str, float], reason: str | None, time_s: float,
+             course: str | None) -> dict[str, Any]:  # fmt: skip
+        """The step's ``info`` (the environment's docstring) for the vehicle ``state``."""
+        e = self.errors
+        return {
+            "reward_terms": terms,
+            "outcome": reason,
+            "progress_m": e.s,
+            "target_length_m": self.target_length,
+            "cross_track_m": e.cross_track,
+            "heading_error_rad": e.heading,
+            "speed_m_s": state.speed,
+            "target_speed_m_s": self.speed_target,
+            "roll_deg": math.degrees(state.rpy[0]),
+            "pitch_deg": math.degrees(state.rpy[1]),
+            "bus_energy_kwh": self.bus_energy_j / 3.6e6,
+            "time_s": time_s,
+            "course": course,
+        }
