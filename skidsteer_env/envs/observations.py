@@ -60,19 +60,16 @@ def _yaw_rate(env: Any) -> float:
     return env.sim.state.omega_body[2]
 
 
-def _velocity(env: Any) -> tuple[float, float]:
-    vb = env.sim.state.velocity_body
-    return vb[0], vb[1]
+def _velocity(env: Any) -> np.ndarray:
+    return env.sim.state.velocity_body[:2]  # forward, left
 
 
-def _attitude(env: Any) -> tuple[float, float]:
-    rpy = env.sim.state.rpy
-    return rpy[0], rpy[1]
+def _attitude(env: Any) -> np.ndarray:
+    return env.sim.state.rpy[:2]  # roll, pitch
 
 
-def _attitude_rate(env: Any) -> tuple[float, float]:
-    om = env.sim.state.omega_body
-    return om[0], om[1]
+def _attitude_rate(env: Any) -> np.ndarray:
+    return env.sim.state.omega_body[:2]  # roll rate, pitch rate
 
 
 def _look_ahead(env: Any) -> np.ndarray:
