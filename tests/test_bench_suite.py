@@ -125,3 +125,23 @@ def test_a_suite_benchmark_writes_pooled_tables_and_rliable_figures(tmp_path):
     nav = agg[(agg.policy == "navigator") & (agg.course == "procedural")].set_index("estimator")
     # the navigator is the normaliser: its median episode on each case scores 0
     assert abs(nav.loc["median", "value"]) < 0.05
+
+
+def test_a_part_of_a_suite_stores_its_episodes_under_the_whole_suite_s_keys(tmp_path):
+    from skidsteer_env.bench.protocol import tasks
+    from skidsteer_env.bench.store import EpisodeStore
+
+    suite = load_suite("heldout")
+    whole = suite_settings(suite, ("navigator",), seed=2)
+    cases = suite_settings(suite, ("navigator",), seed=2, parts=("cases",))
+    assert set(cases.courses) == {c.course for c in suite.cases}
+    mine = {t.course: t for t in tasks(whole)}
+    for task in tasks(cases)[:5]:
+        assert mine[task.course] == task
+        assert EpisodeStore(tmp_path, cases).key(task) == EpisodeStore(tmp_path, whole).key(task)
+    assert cases.course_conditions[suite.cases[3].course] == suite.cases[3].conditions
+
+
+def test_only_needs_a_suite(tmp_path, capsys):
+    assert main(["bench", "--only", "cases", "--out", str(tmp_path / "o")]) == 2
+    assert "given without --suite" in capsys.readouterr().err

@@ -109,6 +109,9 @@ def bench(
     store = EpisodeStore(out_dir, settings) if out_dir is not None else None
     results = run_all(settings, tasks(settings), jobs, progress, store)
     episodes = analysis.add_composite(pd.DataFrame([r["row"] for r in results]))
+    if settings.course_conditions:  # a suite case's condition set ("" elsewhere)
+        labels = settings.course_conditions
+        episodes["case_conditions"] = [labels.get(c, "") for c in episodes.course]
     segments = pd.DataFrame([
         {"policy": r["row"]["policy"], "course": r["row"]["course"],
          "episode": r["row"]["episode"]} | s

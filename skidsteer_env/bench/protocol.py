@@ -54,6 +54,7 @@ class Settings:
     course_options: dict[str, dict[str, Any]] = field(default_factory=dict)
     course_episodes: dict[str, int] = field(default_factory=dict)
     suite: str | None = None  # the suite these settings were made from, if any
+    course_conditions: dict[str, str] = field(default_factory=dict)  # a case's condition set
 
     def env_options(self, course: str | None = None) -> dict[str, Any]:
         """The environment options of an episode on ``course``: the protocol's conditions

@@ -27,28 +27,36 @@ DIFFICULTIES = (0.1, 0.3, 0.5, 0.7, 0.9)
 CASE_LENGTH_M = 400.0
 
 
-def suite_settings(suite: SuiteConfig, policies: tuple[str, ...], seed: int = 0, **shared: Any):
-    """The benchmark's settings for ``suite`` (``shared``: other Settings fields, e.g.
-    ``observation_noise``)."""
+PARTS = ("courses", "cases")
+
+
+def suite_settings(
+    suite: SuiteConfig, policies: tuple[str, ...], seed: int = 0,
+    parts: tuple[str, ...] = PARTS, **shared: Any,
+) -> Any:  # fmt: skip
+    """The benchmark's settings for ``suite``, its named ``courses``, its ``cases`` or both
+    (``parts``; an episode's numbers do not depend on which: a part run first is reused by a
+    whole run with the same ``--out``); ``shared``: other Settings fields, e.g.
+    ``observation_noise``."""
     from skidsteer_env.bench.protocol import Settings
 
-    cases = {c.course: c for c in suite.cases}
-    if len(cases) != len(suite.cases) or set(cases) & set(suite.courses):
+    cases = {c.course: c for c in suite.cases} if "cases" in parts else {}
+    named = list(suite.courses) if "courses" in parts else []
+    if len(set(c.course for c in suite.cases)) != len(suite.cases) or (
+        set(c.course for c in suite.cases) & set(suite.courses)
+    ):
         raise ConfigError(suite.name, "cases", "a course appears twice", "each course once")
-    episodes = {c: suite.course_episodes for c in suite.courses}
+    if not cases and not named:
+        raise ConfigError(suite.name, "--only", f"the suite has no {', '.join(parts)}",
+                          "a part the suite has")  # fmt: skip
+    episodes = {c: suite.course_episodes for c in named}
     episodes |= {c: suite.case_episodes for c in cases}
     return Settings(
-        policies, (*suite.courses, *cases), suite.course_episodes, None, seed,
+        policies, (*named, *cases), suite.course_episodes, None, seed,
         course_options={c: dict(case.options) for c, case in cases.items() if case.options},
-        course_episodes=episodes, suite=suite.name, **shared,
+        course_episodes=episodes, suite=suite.name,
+        course_conditions={c: case.conditions for c, case in cases.items()}, **shared,
     )  # fmt: skip
-
-
-def case_conditions(settings: Any) -> dict[str, str]:
-    """Course id -> its condition set's label (for suites; empty otherwise)."""
-    if settings.suite is None:
-        return {}
-    return {c.course: c.conditions for c in load_suite(settings.suite).cases}
 
 
 # ------------------------------------------------------------------- the shipped suites

@@ -29,6 +29,12 @@ def add(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--suite", default=None,
                        help="a benchmark suite (heldout, validation, or a suite YAML): its "
                        "courses, cases and episodes instead of --courses/--episodes")  # fmt: skip
+    bench.add_argument(
+        "--only",
+        choices=("courses", "cases"),
+        default=None,
+        help="with --suite: its named courses or its procedural cases alone",
+    )
     bench.add_argument("--courses", default=None,
                        help="all (the default), or ids separated by commas (built-in, a YAML "
                        "path, or procedural:SEED:DIFFICULTY[:LENGTH_M])")  # fmt: skip
@@ -101,6 +107,8 @@ def _bench_settings(args: argparse.Namespace):
     start = dict(DEFAULT_START) | _numbers("--perturb", args.perturb)
     shared = {"randomise": randomise, "start_perturbation": start,
               "observation_noise": args.observation_noise}  # fmt: skip
+    if args.only is not None and args.suite is None:
+        raise ConfigError("--only", args.only, "given without --suite", "--suite NAME --only ...")
     if args.suite is not None:
         settings = _suite_settings(args, tuple(policies), shared)
     else:
@@ -123,13 +131,14 @@ def _bench_settings(args: argparse.Namespace):
 
 def _suite_settings(args: argparse.Namespace, policies: tuple[str, ...], shared: dict):
     """The settings of ``--suite`` (which decides the courses, episodes and distances)."""
-    from skidsteer_env.bench.suite import load_suite, suite_settings
+    from skidsteer_env.bench.suite import PARTS, load_suite, suite_settings
 
     given = [flag for flag, value in (("--courses", args.courses), ("--episodes", args.episodes),
              ("--max-distance", args.max_distance)) if value is not None]  # fmt: skip
     if given:
         raise ConfigError("--suite", given[0], "the suite decides it", "leave it out with --suite")
-    return suite_settings(load_suite(args.suite), policies, args.seed, **shared)
+    parts = (args.only,) if args.only else PARTS
+    return suite_settings(load_suite(args.suite), policies, args.seed, parts, **shared)
 
 
 def _check_policy(policy: str) -> None:
