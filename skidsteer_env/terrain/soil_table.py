@@ -443,64 +443,84 @@ def soil_forces_kernel(
     ``load_axis`` (W,), ``slip_axis`` (I,), ``angle_axis`` (B,) and ``table``
     (S, W, I, B, 5) as held by :class:`SoilTableSet`; per wheel (each (N,)): ``soil_index``
     (int, not range-checked), ``load`` (N), ``slip`` (-), ``slip_angle`` (rad). Writes
-    ``out`` (N, 5) = [thrust, resistance, lateral, torque, sinkage] (N, N, N, N m, m).
+    ``out`` (N, 5) = [thrust, resistance, lateral, torque, sinkage] (N, N, N, N m, m), each
+    row :func:`soil_forces_at`.
+    """
+    for k in range(load.shape[0]):
+        f = soil_forces_at(load_axis, slip_axis, angle_axis, table, soil_index[k], load[k],
+                           slip[k], slip_angle[k])  # fmt: skip
+        for c in range(5):
+            out[k, c] = f[c]
+
+
+@kernel
+def soil_forces_at(load_axis, slip_axis, angle_axis, table, s, w, slip, beta):
+    """(thrust, resistance, lateral, torque, sinkage) (N, N, N, N m, m) of one wheel on soil
+    ``s`` of the tables (not range-checked) at load ``w`` (N), ``slip`` (-) and slip angle
+    ``beta`` (rad); the arrays as in :func:`soil_forces_kernel`.
+
     Load <= 0 gives zeros; above the last load node forces and torque scale with
     ``load / max_load`` and sinkage continues along the last load interval; slip is clipped
     to [-1, 1], ``|slip_angle|`` to pi/2; lateral takes the sign of ``slip_angle``.
     """
     n_w, n_i, n_b = load_axis.shape[0], slip_axis.shape[0], angle_axis.shape[0]
     w_max = load_axis[n_w - 1]
-    for k in range(load.shape[0]):
-        w = load[k]
-        if w <= 0.0:
-            for c in range(5):
-                out[k, c] = 0.0
-            continue
-        s = soil_index[k]
-        scale = 1.0
-        jw, tw = interval(load_axis, 0, n_w, w)
-        if jw == n_w - 1:  # at or above the last load node
-            jw = n_w - 2
-            if w > w_max:
-                scale = w / w_max
-            # sinkage: linear continuation of the last load interval
-            tz = (w - load_axis[jw]) / (w_max - load_axis[jw])
-        else:
-            jw = max(jw, 0)
-            tz = tw
-        i = min(max(slip[k], -1.0), 1.0)
-        ji, ti = cell(slip_axis, 0, n_i, i)
-        beta = slip_angle[k]
-        sign = 1.0
-        if beta < 0.0:
-            sign = -1.0
-            beta = -beta
-        jb, tb = cell(angle_axis, 0, n_b, beta)  # clamps |beta| > pi/2 to the last node
-        uw = 1.0 - tw
-        ui = 1.0 - ti
-        ub = 1.0 - tb
-        c00 = ui * ub
-        c01 = ui * tb
-        c10 = ti * ub
-        c11 = ti * tb
-        for c in range(5):
-            lo = (
-                c00 * table[s, jw, ji, jb, c]
-                + c01 * table[s, jw, ji, jb + 1, c]
-                + c10 * table[s, jw, ji + 1, jb, c]
-                + c11 * table[s, jw, ji + 1, jb + 1, c]
-            )
-            hi = (
-                c00 * table[s, jw + 1, ji, jb, c]
-                + c01 * table[s, jw + 1, ji, jb + 1, c]
-                + c10 * table[s, jw + 1, ji + 1, jb, c]
-                + c11 * table[s, jw + 1, ji + 1, jb + 1, c]
-            )
-            if c == 4:
-                out[k, c] = (1.0 - tz) * lo + tz * hi
-            else:
-                out[k, c] = (uw * lo + tw * hi) * scale
-        out[k, 2] *= sign
+    if w <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    scale = 1.0
+    jw, tw = interval(load_axis, 0, n_w, w)
+    if jw == n_w - 1:  # at or above the last load node
+        jw = n_w - 2
+        if w > w_max:
+            scale = w / w_max
+        # sinkage: linear continuation of the last load interval
+        tz = (w - load_axis[jw]) / (w_max - load_axis[jw])
+    else:
+        jw = max(jw, 0)
+        tz = tw
+    i = min(max(slip, -1.0), 1.0)
+    ji, ti = cell(slip_axis, 0, n_i, i)
+    sign = 1.0
+    if beta < 0.0:
+        sign = -1.0
+        beta = -beta
+    jb, tb = cell(angle_axis, 0, n_b, beta)  # clamps |beta| > pi/2 to the last node
+    uw = 1.0 - tw
+    ui = 1.0 - ti
+    ub = 1.0 - tb
+    c00 = ui * ub
+    c01 = ui * tb
+    c10 = ti * ub
+    c11 = ti * tb
+    lo, hi = _corners(table, s, jw, ji, jb, 0, c00, c01, c10, c11)
+    thrust = (uw * lo + tw * hi) * scale
+    lo, hi = _corners(table, s, jw, ji, jb, 1, c00, c01, c10, c11)
+    resistance = (uw * lo + tw * hi) * scale
+    lo, hi = _corners(table, s, jw, ji, jb, 2, c00, c01, c10, c11)
+    lateral = (uw * lo + tw * hi) * scale * sign
+    lo, hi = _corners(table, s, jw, ji, jb, 3, c00, c01, c10, c11)
+    torque = (uw * lo + tw * hi) * scale
+    lo, hi = _corners(table, s, jw, ji, jb, 4, c00, c01, c10, c11)
+    return thrust, resistance, lateral, torque, (1.0 - tz) * lo + tz * hi
+
+
+@kernel
+def _corners(table, s, jw, ji, jb, c, c00, c01, c10, c11):
+    """Column ``c`` of the force table bilinear in (slip, angle) on the load nodes ``jw`` and
+    ``jw + 1``: (at jw, at jw + 1)."""
+    lo = (
+        c00 * table[s, jw, ji, jb, c]
+        + c01 * table[s, jw, ji, jb + 1, c]
+        + c10 * table[s, jw, ji + 1, jb, c]
+        + c11 * table[s, jw, ji + 1, jb + 1, c]
+    )
+    hi = (
+        c00 * table[s, jw + 1, ji, jb, c]
+        + c01 * table[s, jw + 1, ji, jb + 1, c]
+        + c10 * table[s, jw + 1, ji + 1, jb, c]
+        + c11 * table[s, jw + 1, ji + 1, jb + 1, c]
+    )
+    return lo, hi
 
 
 @kernel
@@ -510,24 +530,32 @@ def vertical_kernel(penetration_axis, table, soil_index, penetration, out):
     ``penetration_axis`` (S, P) and ``table`` (S, P, 3) as held by :class:`SoilTableSet`;
     per wheel (each (N,)): ``soil_index`` (int, not range-checked), ``penetration`` (m) of the
     undeformed tire circle below the undisturbed soil surface. Writes ``out`` (N, 3) =
-    [load, sinkage, tire_deflection] (N, m, m); penetration <= 0 gives zeros, beyond the table
-    the last interval's slope is continued.
+    [load, sinkage, tire_deflection] (N, m, m), each row :func:`vertical_at`.
     """
-    n_p = penetration_axis.shape[1]
     for k in range(penetration.shape[0]):
-        x = penetration[k]
-        if x <= 0.0:
-            for c in range(3):
-                out[k, c] = 0.0
-            continue
-        s = soil_index[k]
-        axis = penetration_axis[s]
-        j, t = interval(axis, 0, n_p, x)
-        if j == n_p - 1:  # at or beyond the last node: the last interval continued
-            j = n_p - 2
-            t = (x - axis[j]) / (axis[j + 1] - axis[j])
-        else:
-            j = max(j, 0)
-        u = 1.0 - t
+        v = vertical_at(penetration_axis, table, soil_index[k], penetration[k])
         for c in range(3):
-            out[k, c] = u * table[s, j, c] + t * table[s, j + 1, c]
+            out[k, c] = v[c]
+
+
+@kernel
+def vertical_at(penetration_axis, table, s, x):
+    """(load, sinkage, tire_deflection) (N, m, m) of one wheel on soil ``s`` (not
+    range-checked) at penetration ``x`` (m); penetration <= 0 gives zeros, beyond the table
+    the last interval's slope is continued."""
+    if x <= 0.0:
+        return 0.0, 0.0, 0.0
+    n_p = penetration_axis.shape[1]
+    axis = penetration_axis[s]
+    j, t = interval(axis, 0, n_p, x)
+    if j == n_p - 1:  # at or beyond the last node: the last interval continued
+        j = n_p - 2
+        t = (x - axis[j]) / (axis[j + 1] - axis[j])
+    else:
+        j = max(j, 0)
+    u = 1.0 - t
+    return (
+        u * table[s, j, 0] + t * table[s, j + 1, 0],
+        u * table[s, j, 1] + t * table[s, j + 1, 1],
+        u * table[s, j, 2] + t * table[s, j + 1, 2],
+    )

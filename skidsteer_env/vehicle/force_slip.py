@@ -41,6 +41,15 @@ def _feature(table: np.ndarray, i: int, z: float) -> float:
 
 
 @kernel
+def _combined(lon: np.ndarray, lat: np.ndarray, i: int, z: float, ca2: float, sa2: float) -> float:
+    """Feature ``i`` of the combined curve, hypot(p_x cos a, p_y sin a) (no array: this runs
+    per wheel and substep)."""
+    px = _feature(lon, i, z)
+    py = _feature(lat, i, z)
+    return math.sqrt(px * px * ca2 + py * py * sa2)
+
+
+@kernel
 def secant_coefficient(
     lon: np.ndarray, lat: np.ndarray, z: float, sx: float, sy: float, friction: float
 ) -> float:
@@ -51,12 +60,11 @@ def secant_coefficient(
     s = math.hypot(sx, sy)
     ca2 = (sx / s) ** 2 if s > 1e-12 else 1.0
     sa2 = 1.0 - ca2
-    comb = np.empty(5)
-    for i in range(5):
-        px = _feature(lon, i, z)
-        py = _feature(lat, i, z)
-        comb[i] = math.sqrt(px * px * ca2 + py * py * sa2)
-    df0, s_m, f_m, s_s, f_s = comb[0], comb[1], comb[2] * friction, comb[3], comb[4] * friction
+    df0 = _combined(lon, lat, 0, z, ca2, sa2)
+    s_m = _combined(lon, lat, 1, z, ca2, sa2)
+    f_m = _combined(lon, lat, 2, z, ca2, sa2) * friction
+    s_s = _combined(lon, lat, 3, z, ca2, sa2)
+    f_s = _combined(lon, lat, 4, z, ca2, sa2) * friction
     if s <= s_m:
         sigma = s / s_m
         p = df0 * s_m / f_m - 2.0

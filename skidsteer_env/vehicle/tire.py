@@ -55,7 +55,7 @@ from skidsteer_env.config.vehicle import TireConfig
 from skidsteer_env.elements.base import Build, ForceElement
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.kernel import kernel
-from skidsteer_env.terrain.soil_table import soil_forces_kernel, vertical_kernel
+from skidsteer_env.terrain.soil_table import soil_forces_at, vertical_at
 from skidsteer_env.vehicle.force_slip import feature_table, secant_coefficient
 from skidsteer_env.wheels import WHEELS
 
@@ -435,18 +435,11 @@ def _vertical_lookup(soil, ground, scratch):
     """Normal load, static sinkage and tire deflection of every wheel for its penetration
     (``scratch.dz``) from the vertical tables, into ``scratch``."""
     pen_axis, vertical = soil[4], soil[5]
-    n = scratch.shape[0]
-    pen = np.empty(n)
-    index = np.empty(n, dtype=np.int64)
-    vert = np.empty((n, 3))
-    for i in range(n):
-        pen[i] = scratch[i].dz
-        index[i] = ground[i].soil_index
-    vertical_kernel(pen_axis, vertical, index, pen, vert)
-    for i in range(n):
-        scratch[i].load = vert[i, 0]
-        scratch[i].static_sinkage = vert[i, 1]
-        scratch[i].soft_deflection = vert[i, 2]
+    for i in range(scratch.shape[0]):
+        row = scratch[i]
+        row.load, row.static_sinkage, row.soft_deflection = vertical_at(
+            pen_axis, vertical, ground[i].soil_index, row.dz
+        )
 
 
 @kernel
@@ -455,29 +448,20 @@ def _force_lookup(soil, ground, scratch):
     zero-slip thrust, into ``scratch``; the static sinkage becomes the sinkage with slip
     sinkage."""
     load_axis, slip_axis, angle_axis, forces = soil[0], soil[1], soil[2], soil[3]
-    n = scratch.shape[0]
-    load = np.empty(n)
-    slip = np.empty(n)
-    angle = np.empty(n)
-    index = np.empty(n, dtype=np.int64)
-    zero = np.zeros(n)
-    for i in range(n):
-        load[i] = scratch[i].load
-        slip[i] = scratch[i].soil_slip
-        angle[i] = scratch[i].slip_angle
-        index[i] = ground[i].soil_index
-    out = np.empty((n, 5))
-    out0 = np.empty((n, 5))
-    soil_forces_kernel(load_axis, slip_axis, angle_axis, forces, index, load, slip, angle, out)
-    soil_forces_kernel(load_axis, slip_axis, angle_axis, forces, index, load, zero, angle, out0)
-    for i in range(n):
-        row = scratch[i]
-        row.static_sinkage = max(row.static_sinkage, out[i, 4])
-        row.thrust = out[i, 0]
-        row.resistance = out[i, 1]
-        row.lateral = out[i, 2]
-        row.torque = out[i, 3]
-        row.thrust0 = out0[i, 0]
+    for i in range(scratch.shape[0]):
+        row, s = scratch[i], ground[i].soil_index
+        thrust, resist, lateral, torque, sinkage = soil_forces_at(
+            load_axis, slip_axis, angle_axis, forces, s, row.load, row.soil_slip, row.slip_angle
+        )
+        thrust0 = soil_forces_at(
+            load_axis, slip_axis, angle_axis, forces, s, row.load, 0.0, row.slip_angle
+        )[0]
+        row.static_sinkage = max(row.static_sinkage, sinkage)
+        row.thrust = thrust
+        row.resistance = resist
+        row.lateral = lateral
+        row.torque = torque
+        row.thrust0 = thrust0
 
 
 @kernel
