@@ -140,6 +140,7 @@ class Simulator(HoldsWorld):
             physicsClientId=self.client,
         )
         self.ground = self.terrain.build_pybullet(self.client)
+        self._tile = self.terrain.ground_tile(self.client)
         self.soil_strength_scale = 1.0  # the soil_strength effect's factor
         self.command = IDLE
         self.recorder = Recorder()
@@ -271,6 +272,7 @@ class Simulator(HoldsWorld):
         self.surface = self.terrain.surface
         self._ground_surface()
         self.ground = self.terrain.build_pybullet(self.client)
+        self._tile = self.terrain.ground_tile(self.client)
         strength = self.ground_model.soil_strength  # a new ground keeps the soil strength
         self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
         self._attach_ground()
@@ -478,7 +480,11 @@ class Simulator(HoldsWorld):
                 self._envelope.apply(st.wheels, st.ground)
             if ground == FULL:
                 self.ground_model.update(x, y)
-                self.terrain.follow(cid, com[0], com[1])
+                tile = self._tile  # (Terrain.follow, with the tile's own no-move test first)
+                if tile is not None:
+                    (cx, cy), (rx, ry) = tile.centre, tile.reach
+                    if not (abs(com[0] - cx) <= rx and abs(com[1] - cy) <= ry):
+                        tile.follow(com[0], com[1])
         self._state = None
 
     @property

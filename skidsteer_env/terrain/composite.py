@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from skidsteer_env.terrain.heightmap import HeightMapSurface
 from skidsteer_env.terrain.soilmap import SoilMap, UniformSoilMap
 from skidsteer_env.terrain.surface import Surface
+
+if TYPE_CHECKING:
+    from skidsteer_env.terrain.pybullet_ground import GroundTile
 
 
 @dataclass
@@ -43,6 +47,10 @@ class Terrain:
         """Keep the ground body of ``client`` under a vehicle at (x, y) m; ``recentre`` after a
         reset (the world is then the same whatever came before). Cheap when nothing moves."""
         self.surface.follow(client, x, y, recentre)
+
+    def ground_tile(self, client: int) -> GroundTile | None:
+        """The tile :meth:`follow` moves in ``client``, or None (a whole-surface body)."""
+        return self.surface.ground_tile(client)
 
     def build_visual(self, client: int) -> int | None:
         """A visual-only body for rendering (height maps: a mesh coloured by soil), or None when

@@ -308,6 +308,10 @@ class HeightMapSurface(Surface):
         if tile is not None:
             tile.follow(x, y, recentre)
 
+    def ground_tile(self, client: int) -> GroundTile | None:
+        """The ground tile of ``client`` (:meth:`build_pybullet`), or None."""
+        return self._tiles.get(client)
+
     def build_visual(
         self,
         client: int,

@@ -9,9 +9,13 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pybullet as pb
+
+if TYPE_CHECKING:
+    from skidsteer_env.terrain.pybullet_ground import GroundTile
 
 
 def broadcast_points(
@@ -64,6 +68,10 @@ class Surface(ABC):
     def follow(self, client: int, x: float, y: float, recentre: bool = False) -> None:
         """Keep the PyBullet body of ``client`` under a vehicle at (x, y) m (a surface built in
         tiles moves them; ``recentre``: as after a reset). Nothing for whole-surface bodies."""
+        return None
+
+    def ground_tile(self, client: int) -> GroundTile | None:
+        """The tile :meth:`follow` moves in ``client`` (a surface built in tiles), or None."""
         return None
 
     def build_visual(self, client: int) -> int | None:
