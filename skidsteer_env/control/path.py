@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from skidsteer_env.kernel import kernel
+from skidsteer_env.kernel import Direct, kernel
 from skidsteer_env.lookup import cell
 
 SEARCH_BACK_M = 10.0
@@ -43,7 +43,7 @@ class Path:
         seg = np.diff(pts, axis=0)
         length = np.hypot(seg[:, 0], seg[:, 1])
         keep = np.concatenate(([True], length > 1e-9))
-        self.points = pts[keep]
+        self.points = np.ascontiguousarray(pts[keep])  # (the kernels' array types)
         seg = np.diff(self.points, axis=0)
         self.seg_len = np.hypot(seg[:, 0], seg[:, 1])
         self.seg_dir = seg / self.seg_len[:, None]
@@ -57,6 +57,7 @@ class Path:
             self.speeds: np.ndarray | None = sp
         else:
             self.speeds = None
+        self._ahead: np.ndarray | None = None  # a look-ahead array checked for _FROM
 
     def points_at(self, s: np.ndarray) -> np.ndarray:
         """Positions (N, 2) at arc lengths ``s`` (N,) (clamped to the path)."""
@@ -69,7 +70,13 @@ class Path:
         """Positions (N, 2) at arc lengths ``s + ahead`` (m, ``ahead`` (N,); clamped to the
         path) less the point (``x``, ``y``) m: where they lie from there, world axes."""
         out = np.empty((ahead.shape[0], 2))
-        _points_from(self.points, self.seg_dir, self.s, s, ahead, x, y, out)
+        args = (self.points, self.seg_dir, self.s, s, ahead, x, y, out)
+        if ahead is not self._ahead and _vector(ahead):
+            self._ahead = ahead
+        if ahead is self._ahead and _floats(s, x, y):
+            _FROM.call(*args)
+        else:
+            _points_from(*args)
         return out
 
     def point_at(self, s: float) -> np.ndarray:
@@ -100,7 +107,8 @@ class Path:
                 self.points, self.seg_dir, self.seg_len, 0, len(self.seg_len), x, y
             )
         else:
-            found = _closest_near(self.points, self.seg_dir, self.seg_len, self.s, s_hint, x, y)
+            args = (self.points, self.seg_dir, self.seg_len, self.s, s_hint, x, y)
+            found = _NEAR.call(*args) if _floats(s_hint, x, y) else _closest_near(*args)
         i, t, lateral = found
         return Projection(float(self.s[i] + t), lateral, float(self.seg_heading[i]), i)
 
@@ -109,6 +117,19 @@ class Path:
         dh = np.angle(np.exp(1j * np.diff(self.seg_heading)))
         ds = 0.5 * (self.seg_len[1:] + self.seg_len[:-1])
         return np.concatenate(([0.0], dh / ds, [0.0]))
+
+
+def _floats(a: object, b: object, c: object) -> bool:
+    """All three Python floats (the scalar types of the :data:`_NEAR` and :data:`_FROM`
+    calls)."""
+    return type(a) is float and type(b) is float and type(c) is float
+
+
+def _vector(a: np.ndarray) -> bool:
+    """``a`` a contiguous float64 vector (the look-ahead type of the :data:`_FROM` calls)."""
+    return (
+        isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous
+    )
 
 
 def wrap_angle(a: float) -> float:
@@ -184,3 +205,10 @@ def _point(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray,
     i, _ = cell(s_axis, 0, seg_dir.shape[0] + 1, sk)
     t = sk - s_axis[i]  # distance along segment i (m)
     return points[i, 0] + seg_dir[i, 0] * t, points[i, 1] + seg_dir[i, 1] * t
+
+
+# The kernels of every control step's tracking past numba's dispatch (~1 us a call): a Path's
+# own arrays always have one type (float64, C order), and the calls that come here have float
+# scalars and, for the look-ahead, a contiguous float64 vector (checked above).
+_NEAR = Direct(_closest_near)
+_FROM = Direct(_points_from)
