@@ -38,10 +38,12 @@ from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, op
 from skidsteer_env.errors import SkidSteerError
 from skidsteer_env.kernel import Direct
 from skidsteer_env.power.system import PowerSystem
+from skidsteer_env.query import read_ground_kernel
 from skidsteer_env.recording import Recorder, SpoolRecorder
 from skidsteer_env.runfile.commands import CommandLog
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import GroundModel, as_terrain
+from skidsteer_env.terrain.heightmap import height_normal_kernel
 from skidsteer_env.terrain.surface import Surface
 from skidsteer_env.vehicle.aero import AeroDrag
 from skidsteer_env.vehicle.drive import DriveCommand, DriveRequest
@@ -304,6 +306,12 @@ class Simulator(HoldsWorld):
         self._ground_call = None if found is None else Direct(found[0])
         self._ground_args = () if found is None else found[1]
         self._envelope = envelope_for(self.cfg.tire, self.surface)
+        # the full query in one compiled call (skidsteer_env.query) on a height map when no
+        # envelope comes between its ground and the soil weights (on a plane, answered once,
+        # the separate calls cost less: fewer arguments to unbox, a uniform soil's test in Python)
+        self._read_ground = Direct(read_ground_kernel)
+        self._grid = found[1] if found is not None and found[0] is height_normal_kernel else None
+        self._fused = self._envelope is None and self._grid is not None
 
     def _attach_ground(self) -> None:
         """Point the tires at the ground model's soil tables and the ground model at the
@@ -463,6 +471,17 @@ class Simulator(HoldsWorld):
         # stale transform (a wheel spun by w dt since) puts every tire force in the wrong place.
         # One link's query with computeForwardKinematics=1 refreshes the whole body.
         pb.getLinkState(body, self._wheels[0], 0, 1, cid)  # computeForwardKinematics=1
+        if ground == FULL and self._fused:
+            ground_model = self.ground_model
+            if self._read_ground.call(com, quat, self._lin, ang, tuple(joints), st.chassis,
+                                      st.joints, self._chain, st.wheels, self._grid,
+                                      st.centre_x, st.centre_y, st.ground_height,
+                                      st.ground_normal, ground_model.gate,
+                                      ground_model.at):  # fmt: skip
+                ground_model.update(st.centre_x, st.centre_y)
+            self._follow(com)
+            self._state = None
+            return
         # PyBullet's tuples into the records, and the wheel centres and velocities from the
         # chain's kinematics (what getLinkStates with computeForwardKinematics=1 returns, for a
         # fraction of its cost), in one compiled call
@@ -480,12 +499,17 @@ class Simulator(HoldsWorld):
                 self._envelope.apply(st.wheels, st.ground)
             if ground == FULL:
                 self.ground_model.update(x, y)
-                tile = self._tile  # (Terrain.follow, with the tile's own no-move test first)
-                if tile is not None:
-                    (cx, cy), (rx, ry) = tile.centre, tile.reach
-                    if not (abs(com[0] - cx) <= rx and abs(com[1] - cy) <= ry):
-                        tile.follow(com[0], com[1])
+                self._follow(com)
         self._state = None
+
+    def _follow(self, com: tuple[float, float, float]) -> None:
+        """Keep the PyBullet ground under the chassis CG ``com`` (:meth:`Terrain.follow`, with
+        the tile's own no-move test first: most substeps it stays)."""
+        tile = self._tile
+        if tile is not None:
+            (cx, cy), (rx, ry) = tile.centre, tile.reach
+            if not (abs(com[0] - cx) <= rx and abs(com[1] - cy) <= ry):
+                tile.follow(com[0], com[1])
 
     @property
     def state(self) -> VehicleState:

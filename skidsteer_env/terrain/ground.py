@@ -30,6 +30,8 @@ MAX_TABLE_LOAD_N = 60000.0
 # a wheel has moved this far (a wheel entering a 0.5 m blend zone moves its weights by < 3%),
 # or as far as the soil map says the weights cannot change (its ``clearance``).
 REFRESH_DISTANCE_M = 0.05
+# GroundModel.gate[0], what update() will do (the compiled read tests it before calling in):
+KEEP, SKIP_WITHIN, EVALUATE = 0.0, 1.0, 2.0  # nothing; nothing within gate[1] m; evaluate
 
 
 def soil_name(name: str) -> str:
@@ -117,12 +119,17 @@ class GroundModel:
         self._at: np.ndarray | None = None
         self._pure = True  # every wheel on a single soil at the last evaluation
         self._clearance = 0.0  # how far the wheels may move before the weights can change
+        # update()'s test in numbers: (KEEP, SKIP_WITHIN or EVALUATE, the distance), and the
+        # wheel positions (n, 2) it measures from (_at, kept an array when _at is None)
+        self.gate = np.array([EVALUATE, 0.0])
+        self.at = np.zeros((n, 2))
 
     def scale_friction(self, scale: float) -> None:
         """Hard-ground friction of every soil ``scale`` times the library value (re-evaluated
         at the next update)."""
         self.friction_k = self.friction_k0 * float(scale)
         self._at = None
+        self.gate[0] = EVALUATE
 
     def attach(self, record: np.ndarray) -> None:
         """Keep the per-wheel inputs in the fields of the substep's ground record (the
@@ -145,6 +152,9 @@ class GroundModel:
         w = soil_map.soil_weights(x, y)  # (n, soils)
         self._pure = bool(np.all(np.max(w, axis=1) > 1.0 - 1e-9))
         self._clearance = soil_map.clearance(x, y) if self._pure else 0.0
+        self.at = self._at
+        self.gate[0] = KEEP if self.uniform else SKIP_WITHIN if self._pure else EVALUATE
+        self.gate[1] = max(REFRESH_DISTANCE_M, self._clearance)
         soft_w = w * self.deformable
         hard_w = w - soft_w
         self.soft[:] = soft_w.sum(axis=1)

@@ -253,7 +253,7 @@ class HeightMapSurface(Surface):
             shape, x, y = broadcast_points(x, y)
         h = np.empty(x.shape[0])
         n = np.empty((x.shape[0], 3))
-        _height_normal_kernel(
+        height_normal_kernel(
             self._flat, self._ncols, self._k, self._table, self.x0, self.y0,
             self._inv_d[0], self._inv_d[1], self._upper[0], self._upper[1], x, y, h, n,
         )  # fmt: skip
@@ -268,7 +268,7 @@ class HeightMapSurface(Surface):
     def ground_kernel(self) -> tuple[object, tuple]:
         grid = (self._flat, self._ncols, self._k, self._table, self.x0, self.y0,
                 self._inv_d[0], self._inv_d[1], self._upper[0], self._upper[1])  # fmt: skip
-        return _height_normal_kernel, grid
+        return height_normal_kernel, grid
 
     def gradient(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Slopes (dh/dx, dh/dy), shape ``x.shape + (2,)`` (dimensionless)."""
@@ -494,7 +494,7 @@ def _normals_kernel(r, inside, h, n):
 
 
 @kernel
-def _height_normal_kernel(flat, ncols, k, table, x0, y0, inv_dx, inv_dy, ux, uy, x, y, h, n):
+def height_normal_kernel(flat, ncols, k, table, x0, y0, inv_dx, inv_dy, ux, uy, x, y, h, n):
     """:func:`_patch_kernel` then :func:`_normals_kernel` in one call (the simulator's query)."""
     r = np.empty((x.shape[0], 4))
     inside = np.empty((x.shape[0], 2), dtype=np.bool_)
