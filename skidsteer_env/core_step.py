@@ -95,7 +95,9 @@ class CoreStep:
         self._soil = self._call = None
         self._fixed = None  # the packed buffers (_buffers)
         self._factors = (math.nan, math.nan)  # the power system's (alpha, decay) of _args
+        self._dt = math.nan  # the step they were asked for (they depend on it alone)
         self._args: tuple[tuple, tuple] | None = None  # the kernel's (close off, on) arguments
+        self._published = False  # the state's views of the results set (the same from then on)
 
     def run(self, close: bool) -> None:
         """One substep's computation (the loads written, summed and kept for the ledger);
@@ -104,25 +106,36 @@ class CoreStep:
         if request.sim.command is not request._last:
             self._new_command(st)
         power = drivetrain.power
-        factors = power.motors._factors(st.dt) if power is not None else (0.0, 0.0)
+        if st.dt != self._dt:  # the power system's factors for this step
+            self._dt = st.dt
+            factors = power.motors._factors(st.dt) if power is not None else (0.0, 0.0)
+            if factors != self._factors:
+                self._factors, self._args = factors, None
         if self.tires.soil is not self._soil:  # new soil tables, a new type: dispatch again
             self._soil, self._call = self.tires.soil, core_kernel
             self._fixed = pack(self._buffers())
             self._args = None
-        if self._args is None or factors != self._factors:
-            self._factors, self._args = factors, self._arguments(st, *factors)
+        if self._args is None:
+            self._args = self._arguments(st, *self._factors)
         args = self._args[close]
-        self._call(*args)
+        new_capacities = self._call(*args)  # (drivetrain.brake_flags[1])
         if self._call is core_kernel:
             self._call = entry_point(core_kernel, args)
-        if power is not None:
+        if power is not None:  # (its reset gives it new buffers)
             power._out = self.power_out
             power.time_s += st.dt
-        if drivetrain.brake_flags[1]:  # new capacities for the brakes (a PyBullet call)
+        if new_capacities:  # new capacities for the brakes (a PyBullet call)
             drivetrain.brakes.push()
-        st.wheel_torque = drivetrain.torque
+        if not self._published:
+            self._publish(st)
+
+    def _publish(self, st: SubstepState) -> None:
+        """Point the state at the kernel's results: buffers written in place, and no other
+        element writes these views where this step runs, so once is enough."""
+        st.wheel_torque = self.drivetrain.torque
         st.tire, st.strut = self.tires.out, self.suspension.out
         st.torque_request = self.torque_request
+        self._published = True
 
     def _buffers(self) -> tuple:
         """The kernel's arguments that stay the same from substep to substep (the arrays the
@@ -168,8 +181,9 @@ class CoreStep:
 @kernel
 def core_kernel(close, braking, brake, alpha, decay, speed_mode, left, right, fixed):
     """:func:`core_chain` with the arguments that stay the same packed in ``fixed``
-    (:meth:`CoreStep._buffers`): one argument to unbox at each call instead of 52."""
-    core_chain(close, braking, brake, alpha, decay, speed_mode, left, right, *fixed.values)
+    (:meth:`CoreStep._buffers`): one argument to unbox at each call instead of 52. True if
+    the friction brakes' capacities changed (``brake_flags[1]``)."""
+    return core_chain(close, braking, brake, alpha, decay, speed_mode, left, right, *fixed.values)
 
 
 @kernel
@@ -186,7 +200,8 @@ def core_chain(
     pairs,
 ):  # fmt: skip
     """The core chain of one substep (module docstring), in the element loop's order; the
-    torques asked of the power system go to the buffer ``wanted`` (6,), N m at the wheels."""
+    torques asked of the power system go to the buffer ``wanted`` (6,), N m at the wheels.
+    True if the friction brakes' capacities changed (``brake_flags[1]``)."""
     if close:
         if brake_flags[0]:  # (Drivetrain.after_step, before the loads' booking)
             brake_work(capacity, brake_applied, spin_start, spin_rate, dt, ledger, brake_row)
@@ -220,6 +235,7 @@ def core_chain(
     assemble(loads, arm_joint, spin_joint, couple_parent, parent_wheel, wheels, joint_total,
              parent_total, parent_couple, pairs)  # fmt: skip
     open_step(ledger, loads, joints, wheels, chassis)
+    return brake_flags[1]
 
 
 @kernel
