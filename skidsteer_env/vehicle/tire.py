@@ -61,14 +61,24 @@ from skidsteer_env.wheels import WHEELS
 
 ROLLING_SPEED_EPS = 0.1  # m/s: rolling resistance fades in over this rolling speed
 SOIL_FADE_SPEED = 0.3  # m/s: soil motion resistance fades in over this travel speed
+
+
+def _placeholder(*shape: int) -> np.ndarray:
+    """Zeros, read-only like a SoilTableSet's arrays: one type for the kernels whatever the
+    ground (each type is a compile of the tire and core kernels, ~30 s on a fresh cache)."""
+    out = np.zeros(shape)
+    out.setflags(write=False)
+    return out
+
+
 # Placeholder soil tables (typed like a SoilTableSet's) for hard-ground-only terrains.
 _NO_SOIL = (
-    np.zeros(2),
-    np.zeros(2),
-    np.zeros(2),
-    np.zeros((1, 2, 2, 2, 5)),
-    np.zeros((1, 2)),
-    np.zeros((1, 2, 3)),
+    _placeholder(2),
+    _placeholder(2),
+    _placeholder(2),
+    _placeholder(1, 2, 2, 2, 5),
+    _placeholder(1, 2),
+    _placeholder(1, 2, 3),
 )
 F8 = np.float64
 TIRE_PARAMS = np.dtype(
