@@ -1,12 +1,20 @@
 """Policies with stable-baselines3's ``predict(obs, state, episode_start, deterministic)``.
 
-:class:`NavigatorPolicy` is the paper's waypoint navigator (``control.navigator``) acting through
-the environment's action space: it reads the vehicle state and path from the environment it is
-bound to (it needs more than the observation), computes left/right wheel torques and scales them
-to [-1, 1]. :func:`load_policy` turns ``"navigator"`` or a saved SB3 model into a policy.
-``"navigator:KEY=VALUE,..."`` is the navigator with other settings
-(:class:`~skidsteer_env.config.navigator.NavigatorConfig` keys, e.g.
-``navigator:slip_limit=0.5`` for traction control): :func:`navigator_config`.
+:class:`NavigatorPolicy` is a classical path tracker acting through the environment's action
+space: it reads the vehicle state and path from the environment it is bound to (it needs more
+than the observation), computes left/right wheel torques and scales them to [-1, 1]. Three
+trackers share the navigator's speed and yaw-rate loops and differ in the steering law
+(:data:`TRACKERS`): ``"navigator"`` (pure pursuit, ``control.navigator``), ``"stanley"``
+(``control.stanley``) and ``"mpc"`` (``control.mpc``). :func:`load_policy` turns one of them,
+or a saved SB3 model, into a policy.
+
+``"NAME:KEY=VALUE,..."`` is tracker NAME with other settings (keys of its config section:
+:class:`~skidsteer_env.config.navigator.NavigatorConfig`,
+:class:`~skidsteer_env.config.trackers.StanleyConfig`,
+:class:`~skidsteer_env.config.trackers.MpcConfig`; e.g. ``navigator:slip_limit=0.5`` for
+traction control): :func:`tracker_config`. ``"NAME:tuned"`` is its shipped tuned settings,
+``assets/baselines/{stanley,mpc,navigator-tc}.yaml`` (``navigator:tuned`` is the navigator
+with tuned traction control), and ``"NAME:tuned,KEY=VALUE"`` those with an override.
 """
 
 from __future__ import annotations
@@ -18,16 +26,38 @@ from typing import Any
 import numpy as np
 
 from skidsteer_env.config.navigator import NavigatorConfig
+from skidsteer_env.config.trackers import MpcConfig, StanleyConfig
+from skidsteer_env.control.mpc import LinearModelMPC
 from skidsteer_env.control.navigator import Navigator
+from skidsteer_env.control.stanley import Stanley
 from skidsteer_env.errors import ConfigError
 from skidsteer_env.wheels import WHEELS
 
 NAVIGATOR = "navigator"
+# name -> (settings, controller)
+TRACKERS: dict[str, tuple[type[NavigatorConfig], type[Navigator]]] = {
+    NAVIGATOR: (NavigatorConfig, Navigator),
+    "stanley": (StanleyConfig, Stanley),
+    "mpc": (MpcConfig, LinearModelMPC),
+}
+TUNED = "tuned"
+TUNED_FILES = {NAVIGATOR: "navigator-tc.yaml", "stanley": "stanley.yaml", "mpc": "mpc.yaml"}
 
 
 def is_navigator(policy: str) -> bool:
     """True for ``"navigator"`` and ``"navigator:KEY=VALUE,..."``."""
     return policy == NAVIGATOR or policy.startswith(NAVIGATOR + ":")
+
+
+def tracker_name(policy: str) -> str | None:
+    """The classical tracker a policy name is (``"stanley:k=1"`` -> ``"stanley"``), or None."""
+    name = str(policy).partition(":")[0]
+    return name if name in TRACKERS else None
+
+
+def is_tracker(policy: str) -> bool:
+    """True for every classical tracker's name, with or without ``:KEY=VALUE,...``."""
+    return tracker_name(policy) is not None
 
 
 def navigator_config(policy: str) -> NavigatorConfig:
@@ -36,26 +66,56 @@ def navigator_config(policy: str) -> NavigatorConfig:
     ``null``). A ConfigError names a malformed item or a bad key or value."""
     if not is_navigator(policy):
         raise ConfigError(policy, "policy", "not a navigator", "navigator[:KEY=VALUE,...]")
+    return tracker_config(policy)
+
+
+def tracker_config(policy: str) -> NavigatorConfig:
+    """The settings of a tracker policy name (module docstring): its config section with the
+    defaults, or the tuned file's settings for ``tuned``, then the ``KEY=VALUE`` overrides
+    (YAML scalars: ``0.25``, ``null``). A ConfigError names a malformed item or a bad key or
+    value."""
+    name = tracker_name(policy)
+    if name is None:
+        allowed = ", ".join(f"{n}[:KEY=VALUE,...]" for n in TRACKERS)
+        raise ConfigError(policy, "policy", "not a classical tracker", allowed)
     import yaml
     from pydantic import ValidationError
 
+    section = TRACKERS[name][0]
     overrides: dict[str, Any] = {}
-    for item in filter(None, policy[len(NAVIGATOR) + 1 :].split(",")):
+    for item in filter(None, policy[len(name) + 1 :].split(",")):
+        if item.strip() == TUNED:
+            overrides |= tuned_settings(name)
+            continue
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
-            raise ConfigError(policy, item, "not KEY=VALUE", "navigator:KEY=VALUE,...")
+            raise ConfigError(policy, item, "not KEY=VALUE", f"{name}:KEY=VALUE,...")
         overrides[key.strip()] = yaml.safe_load(value)
     try:
-        return NavigatorConfig(**overrides)
+        return section(**overrides)
     except ValidationError as exc:
         err = exc.errors()[0]
         key = ".".join(str(part) for part in err["loc"])
-        raise ConfigError(policy, key, err["msg"], "a NavigatorConfig setting") from None
+        raise ConfigError(policy, key, err["msg"], f"a {section.__name__} setting") from None
+
+
+def tuned_settings(name: str) -> dict[str, Any]:
+    """The ``settings`` mapping of tracker ``name``'s tuned file (``assets/baselines``)."""
+    from skidsteer_env.config.base import load_yaml
+    from skidsteer_env.io import asset_path
+
+    path = asset_path("baselines", TUNED_FILES[name])
+    data = load_yaml(path)
+    settings = data.get("settings")
+    if data.get("policy") != name or not isinstance(settings, dict):
+        raise ConfigError(str(path), "settings", "not a tuned file of " + name,
+                          f"policy: {name} and a settings mapping")  # fmt: skip
+    return dict(settings)
 
 
 class NavigatorPolicy:
-    """The classical navigator as a policy for one (unwrapped) CourseFollowingEnv, with the
-    settings ``config`` (None: the defaults, the paper's navigator)."""
+    """A classical tracker as a policy for one (unwrapped) CourseFollowingEnv: the one whose
+    settings ``config`` is (:data:`TRACKERS`; None: the navigator's defaults, the paper's)."""
 
     def __init__(self, env: Any, config: NavigatorConfig | None = None) -> None:
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
@@ -66,7 +126,8 @@ class NavigatorPolicy:
     def _navigator(self) -> Navigator:
         env = self.env
         if self._nav is None or self._path is not env.path:
-            self._nav = Navigator(env.path, env.sim.cfg, self.config, speed=env.target_speed)
+            kind = _controller(self.config)
+            self._nav = kind(env.path, env.sim.cfg, self.config, speed=env.target_speed)
             self._path = env.path
         return self._nav
 
@@ -88,6 +149,14 @@ class NavigatorPolicy:
         torque = np.asarray(cmd.wheel_torque) / env.sim.cfg.drive.max_wheel_torque
         action = WHEELS.side_values(torque) if env.action_space.shape[0] == 2 else torque
         return np.clip(action, -1.0, 1.0).astype(np.float32), state
+
+
+def _controller(config: NavigatorConfig | None) -> type[Navigator]:
+    """The tracker class of a settings section (the most derived section that matches)."""
+    for section, controller in reversed(TRACKERS.values()):
+        if isinstance(config, section):
+            return controller
+    return Navigator
 
 
 def normalisation_stats(model: str | os.PathLike) -> Path:
@@ -207,10 +276,11 @@ def _mirror_if_asked(value: Any, config: Path, env_kwargs: dict[str, Any]):
 
 
 def load_policy(name_or_path: str | os.PathLike, env: Any = None) -> NavigatorPolicy | SB3Policy:
-    """``"navigator"`` or ``"navigator:KEY=VALUE,..."`` (bound to ``env``) or the path of a
-    saved SB3 model (``env`` unused: make the environment with the model's ``env_kwargs``)."""
-    if is_navigator(str(name_or_path)):
+    """A tracker's name, ``"navigator"``, ``"stanley:KEY=VALUE,..."`` (bound to ``env``), or the
+    path of a saved SB3 model (``env`` unused: make the environment with the model's
+    ``env_kwargs``)."""
+    if is_tracker(str(name_or_path)):
         if env is None:
-            raise ValueError("the navigator policy needs the environment it drives")
-        return NavigatorPolicy(env, navigator_config(str(name_or_path)))
+            raise ValueError("a classical tracker policy needs the environment it drives")
+        return NavigatorPolicy(env, tracker_config(str(name_or_path)))
     return SB3Policy(name_or_path)

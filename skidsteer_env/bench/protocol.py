@@ -119,16 +119,16 @@ def make_env(task: Task, settings: Settings):
     """The episode's environment (fresh) and the policy driving it."""
     import gymnasium as gym
 
-    from agents.policies import NavigatorPolicy, is_navigator, navigator_config
+    from agents.policies import NavigatorPolicy, is_tracker, tracker_config
 
-    model = None if is_navigator(task.policy) else _model(task.policy)
+    model = None if is_tracker(task.policy) else _model(task.policy)
     length = course_length(task.course, settings.max_distance)
     env = gym.make(
         "SkidSteer/CourseFollowing-v0", course=task.course, max_distance=settings.max_distance,
         max_episode_time=time_limit(task.course, length), **settings.env_options(),
         **(model.env_kwargs if model is not None else {}),
     )  # fmt: skip
-    return env, model or NavigatorPolicy(env, navigator_config(task.policy))
+    return env, model or NavigatorPolicy(env, tracker_config(task.policy))
 
 
 def run_task(

@@ -69,14 +69,14 @@ class EpisodeStore:
 
 
 def policy_digest(policy: str) -> str:
-    """A navigator's settings (``navigator`` for the defaults), or the SHA-256 of a saved
-    model's zip and the files read beside it."""
+    """A classical tracker's name and settings (``navigator`` for the navigator's defaults), or
+    the SHA-256 of a saved model's zip and the files read beside it."""
     if policy == REFERENCE:
         return REFERENCE
-    from agents.policies import is_navigator, navigator_config, normalisation_stats
+    from agents.policies import normalisation_stats, tracker_config, tracker_name
 
-    if is_navigator(policy):
-        return f"{REFERENCE}:{navigator_config(policy).model_dump_json()}"
+    if (name := tracker_name(policy)) is not None:
+        return f"{name}:{tracker_config(policy).model_dump_json()}"
 
     path = Path(policy).resolve()
     parts = [path, path.with_name("config.yaml"), normalisation_stats(path)]

@@ -22,8 +22,9 @@ def add(sub: argparse._SubParsersAction) -> None:
     """Register ``bench``."""
     bench = sub.add_parser("bench", help="policies against the navigator over seeds, per course")
     bench.add_argument("--policy", default="navigator",
-                       help="navigator, navigator:KEY=VALUE,... (other navigator settings, e.g. "
-                       "slip_limit=0.5) or a saved SB3 model")  # fmt: skip
+                       help="navigator, stanley or mpc (each :KEY=VALUE,... for other settings, "
+                       "e.g. navigator:slip_limit=0.5, or :tuned for the shipped tuned ones) "
+                       "or a saved SB3 model")  # fmt: skip
     bench.add_argument("--vs", default=None, help="a second policy, side by side")
     bench.add_argument("--courses", default="all", help="all, or ids separated by commas")
     bench.add_argument("--episodes", type=count_arg, default=10, help="seeds per course")
@@ -108,14 +109,16 @@ def _bench_settings(args: argparse.Namespace):
 
 
 def _check_policy(policy: str) -> None:
-    """``navigator[:KEY=VALUE,...]`` or a loadable SB3 model file (a ConfigError otherwise)."""
-    from agents.policies import is_navigator, navigator_config
+    """A classical tracker (``navigator``, ``stanley``, ``mpc``, each ``[:KEY=VALUE,...]`` or
+    ``:tuned``) or a loadable SB3 model file (a ConfigError otherwise)."""
+    from agents.policies import is_tracker, tracker_config
 
-    if is_navigator(policy):
-        navigator_config(policy)
+    if is_tracker(policy):
+        tracker_config(policy)
         return
     if not Path(policy).is_file():
-        raise ConfigError(policy, "--policy", "no such policy", "navigator, or a saved model file")
+        raise ConfigError(policy, "--policy", "no such policy",
+                          "navigator, stanley, mpc, or a saved model file")  # fmt: skip
     import importlib.util
 
     if importlib.util.find_spec("stable_baselines3") is None:

@@ -151,11 +151,25 @@ class Navigator:
         bearing = wrap_angle(math.atan2(dy, dx) - yaw)
         dist = max(math.hypot(dx, dy), 1e-3)
         v_ref = self.target_speed(proj.s, lookahead)
-        # Steering: pure pursuit yaw-rate target, PI on yaw rate -> yaw moment.
+        # Steering: pure pursuit yaw-rate target (tracked by rate_loops).
         v_steer = max(abs(v), 1.0)
         r_ref = float(
             np.clip(2.0 * v_steer * math.sin(bearing) / dist, -cfg.max_yaw_rate, cfg.max_yaw_rate)
         )
+        torque = self.rate_loops(state, r_ref, v_ref, dt)
+        self.errors.s = proj.s
+        self.errors.cross_track = proj.lateral
+        self.errors.heading = wrap_angle(yaw - proj.heading)
+        self.errors.speed_target = v_ref
+        return DriveCommand.sides(float(torque[0]), float(torque[1]))
+
+    def rate_loops(self, state, r_ref: float, v_ref: float, dt: float) -> np.ndarray:
+        """The inner loops every path tracker here shares: yaw-rate PI with the turning
+        feed-forward -> yaw moment, speed PI with resistance feed-forward -> force, both to
+        (left, right) wheel torques (N m, the filter's state: do not modify), traction-limited
+        when ``slip_limit`` is set and smoothed; ``r_ref`` rad/s, ``v_ref`` m/s, ``dt`` s."""
+        cfg = self.cfg
+        v = float(state.velocity_body[0])
         r_err = r_ref - float(state.omega_body[2])
         moment = self.turning_resistance(r_ref, v) + self.yaw_inertia * (
             cfg.yaw_rate_kp * r_err + cfg.yaw_rate_ki * self._yaw_int
@@ -188,8 +202,4 @@ class Navigator:
         tau = cfg.torque_time_constant
         alpha = 1.0 if tau <= 0 else 1.0 - math.exp(-dt / tau)
         self._torque += alpha * (raw - self._torque)
-        self.errors.s = proj.s
-        self.errors.cross_track = proj.lateral
-        self.errors.heading = wrap_angle(yaw - proj.heading)
-        self.errors.speed_target = v_ref
-        return DriveCommand.sides(float(self._torque[0]), float(self._torque[1]))
+        return self._torque

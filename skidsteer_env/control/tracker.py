@@ -1,0 +1,59 @@
+"""A path tracker that is the navigator but for its steering law (Stanley, the MPC).
+
+:class:`SteeringTracker` keeps everything of :class:`~skidsteer_env.control.navigator.Navigator`
+(projection, speed target, yaw-rate and speed loops, traction control, torque smoothing, its
+``errors`` and ``done``) and asks its subclass only for the yaw-rate target r* each control
+step (:meth:`SteeringTracker.yaw_rate_target`), so a comparison of the trackers compares their
+steering and nothing else.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skidsteer_env.control.navigator import Navigator
+from skidsteer_env.control.path import Projection, wrap_angle
+from skidsteer_env.vehicle.drive import DriveCommand
+
+
+class SteeringTracker(Navigator):
+    """Base of the trackers: a subclass gives :meth:`yaw_rate_target`."""
+
+    CURVATURE_WINDOW_M = 2.0  # half-width of the arc a curvature is averaged over
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        path = self.path
+        # the tangent direction, unwrapped, at each segment's middle: a curvature is its slope
+        self._mid_s = 0.5 * (path.s[1:] + path.s[:-1])
+        self._mid_heading = np.unwrap(path.seg_heading)
+
+    def curvature_at(self, s: np.ndarray) -> np.ndarray:
+        """Signed path curvature (1/m, + turning left) at arc lengths ``s`` (m), averaged over
+        +-CURVATURE_WINDOW_M so a polyline's corners do not spike it."""
+        w = self.CURVATURE_WINDOW_M
+        ahead = np.interp(s + w, self._mid_s, self._mid_heading)
+        behind = np.interp(s - w, self._mid_s, self._mid_heading)
+        return (ahead - behind) / (2.0 * w)
+
+    def yaw_rate_target(self, state, proj: Projection, v_ref: float, dt: float) -> float:
+        """The yaw rate (rad/s) to track, for ``state`` at ``proj`` on the path, speed target
+        ``v_ref`` m/s, control step ``dt`` s."""
+        raise NotImplementedError
+
+    def command(self, state, dt: float) -> DriveCommand:
+        """Left/right wheel torques for the vehicle ``state`` (a :class:`VehicleState`)."""
+        cfg = self.cfg
+        x, y = float(state.position[0]), float(state.position[1])
+        v = float(state.velocity_body[0])
+        proj = self.path.project(x, y, self._s_hint)
+        self._s_hint = proj.s
+        v_ref = self.target_speed(proj.s, max(cfg.lookahead_min, cfg.lookahead_time * abs(v)))
+        r_ref = self.yaw_rate_target(state, proj, v_ref, dt)
+        r_ref = min(max(r_ref, -cfg.max_yaw_rate), cfg.max_yaw_rate)
+        torque = self.rate_loops(state, r_ref, v_ref, dt)
+        self.errors.s = proj.s
+        self.errors.cross_track = proj.lateral
+        self.errors.heading = wrap_angle(float(state.rpy[2]) - proj.heading)
+        self.errors.speed_target = v_ref
+        return DriveCommand.sides(float(torque[0]), float(torque[1]))
