@@ -247,6 +247,9 @@ BAD = [
     (["--policy", "navigator:slip_limit=1.5"], "slip_limit: Input should be less than 1"),
     (["--policy", "navigator:grip=2"], "grip: Extra inputs are not permitted"),
     (["--policy", "navigator:slip_limit"], "not KEY=VALUE"),
+    (["--policy", "stanley:gain=2"], "gain: Extra inputs are not permitted"),
+    (["--policy", "mpc:horizon_steps=1"], "horizon_steps: Input should be greater than or equal"),
+    (["--policy", "navigator", "--vs", "mpc:max_yaw_accel=-1"], "max_yaw_accel"),
 ]
 
 

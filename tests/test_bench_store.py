@@ -78,3 +78,6 @@ def test_a_policy_is_known_by_its_files_not_its_path(tmp_path):
     tc = policy_digest("navigator:slip_limit=0.5")
     assert tc == policy_digest("navigator: slip_limit=0.50,") != policy_digest("navigator")
     assert tc != policy_digest("navigator:slip_limit=0.4")
+    # the other trackers are known by name and settings too: no two share a stored episode
+    trackers = ["stanley", "mpc", "stanley:stanley_gain=2", "mpc:slip_scale=0", "navigator"]
+    assert len({policy_digest(p) for p in [*trackers, "navigator:slip_limit=0.5"]}) == 6

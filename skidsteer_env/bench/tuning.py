@@ -13,8 +13,9 @@ scored by the composite against the navigator, so the bench API is the engine he
 
 A setting's score is its mean paired composite difference from the default navigator over the
 courses (the bench's ``comparison``, "overall"); each baseline's best is then benched again on
-the same courses with fresh seeds (``confirm_seed``) and more episodes, so its reported score
-and 95 % interval are not the maximum of its own noisy tuning scores. ``--write`` saves the
+the same courses with fresh seeds (``confirm_seed``) and more episodes (with the default
+navigator), so its reported score and 95 % interval are not the maximum of its own noisy tuning
+scores. ``--write`` saves the
 winners as ``assets/baselines/{stanley,mpc,navigator-tc}.yaml`` (``NAME:tuned``).
 
     nice python -m skidsteer_env.bench.tuning --out runs/tuning --jobs 2 [--write]
@@ -127,7 +128,7 @@ def tune(out: Path, samples: int, n_courses: int, length_m: float, episodes: int
     chosen = {b: names[b][best[b]] for b in names}
     defaults = {b: names[b][0] for b in names}
     start = time.time()
-    confirm = tuple(dict.fromkeys([*chosen.values(), *defaults.values(), REFERENCE]))
+    confirm = tuple(dict.fromkeys([*chosen.values(), REFERENCE]))
     check = bench(Settings(confirm, tuple(courses), confirm_episodes, None, confirm_seed), jobs,
                   True, out_dir=out / "confirm")  # fmt: skip
     confirmed = _overall(check)
@@ -141,7 +142,7 @@ def tune(out: Path, samples: int, n_courses: int, length_m: float, episodes: int
         "chosen": {b: {"policy": chosen[b], "settings": trials[b][best[b]],
                        "tuning_score": _score(scores, chosen[b]),
                        "confirmed": confirmed.get(chosen[b]),
-                       "default": defaults[b], "default_confirmed": confirmed.get(defaults[b])}
+                       "default": defaults[b], "default_score": _score(scores, defaults[b])}
                    for b in names},
     }  # fmt: skip
     (out / "tuning.json").write_text(json.dumps(record, indent=1, default=float))
@@ -185,11 +186,11 @@ def write_assets(record: dict[str, Any], folder: Path) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path("runs/tuning"))
-    ap.add_argument("--samples", type=int, default=16, help="Sobol points per baseline")
+    ap.add_argument("--samples", type=int, default=8, help="Sobol points per baseline")
     ap.add_argument("--courses", type=int, default=8, help="procedural training courses")
     ap.add_argument("--length", type=float, default=300.0, help="m of each course")
     ap.add_argument("--episodes", type=int, default=1, help="seeds per course when tuning")
-    ap.add_argument("--confirm-episodes", type=int, default=3)
+    ap.add_argument("--confirm-episodes", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--confirm-seed", type=int, default=1)
     ap.add_argument("--jobs", type=int, default=1)
@@ -200,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
                   args.confirm_episodes, args.seed, args.confirm_seed, args.jobs)  # fmt: skip
     for b, c in record["chosen"].items():
         print(b, c["policy"], f"tuning {c['tuning_score']:+.3f}", "confirmed", c["confirmed"],
-              "default", c["default_confirmed"])  # fmt: skip
+              f"default {c['default_score']:+.3f}")  # fmt: skip
     if args.write:
         from skidsteer_env.io import asset_path
 

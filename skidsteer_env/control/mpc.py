@@ -128,7 +128,7 @@ class _TrackingQP:
         fixed = np.concatenate(([1.0, 1.0], np.tile([1.0, 1.0, -1.0], n - 1)))
         self._entries[len(rows) - len(fixed) :] = fixed
         self.solver.setup(
-            self._hessian(), np.zeros(4 * n), self._a, lo, hi, warm_start=True, verbose=False,
+            self._hessian(), np.zeros(4 * n), self._a, lo, hi, warm_starting=True, verbose=False,
             polish=False, eps_abs=1e-4, eps_rel=1e-4, max_iter=cfg.solver_max_iter,
         )  # fmt: skip
         self._first = True
@@ -232,6 +232,6 @@ class _TrackingQP:
         lo[NX * n + n] += u_prev
         hi[NX * n + n] += u_prev
         self.solver.update(q=q, l=lo, u=hi, Ax=self._entries[self._order])
-        res = self.solver.solve()
+        res = self.solver.solve(raise_error=False)
         ok = res.info.status in SOLVED and res.x is not None and np.all(np.isfinite(res.x))
         return (np.asarray(res.x[self.nu0 :]).copy() if ok else None), ok
