@@ -186,9 +186,9 @@ def write_assets(record: dict[str, Any], folder: Path) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path("runs/tuning"))
-    ap.add_argument("--samples", type=int, default=8, help="Sobol points per baseline")
-    ap.add_argument("--courses", type=int, default=8, help="procedural training courses")
-    ap.add_argument("--length", type=float, default=300.0, help="m of each course")
+    ap.add_argument("--samples", type=int, default=4, help="Sobol points per baseline")
+    ap.add_argument("--courses", type=int, default=6, help="procedural training courses")
+    ap.add_argument("--length", type=float, default=150.0, help="m of each course")
     ap.add_argument("--episodes", type=int, default=1, help="seeds per course when tuning")
     ap.add_argument("--confirm-episodes", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)

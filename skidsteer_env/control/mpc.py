@@ -18,9 +18,9 @@ psi = yaw - path heading (rad) and yaw rate r (rad/s), driven by the commanded y
 * tau = 1 / ``yaw_rate_kp``: the yaw-rate PI loop with the turning feed-forward makes
   dr/dt ~ kp (u - r) (``Navigator.rate_loops``), which the plan must see to be honest.
 * Linearised about the path (e = psi = 0, r = r_path = kappa v) at the speeds v_k and
-  curvatures kappa_k predicted along the horizon (v_k: the speed target approached at the
-  speed loop's acceleration limits), discretised per step h by the second-order series
-  A_d = I + A h + A^2 h^2 / 2, B_d = (I h + A h^2 / 2) B.
+  curvatures kappa_k predicted along the horizon (v_k: the present speed target, which looks
+  ahead for curves, approached at the speed loop's acceleration limits), discretised per
+  step h by the second-order series A_d = I + A h + A^2 h^2 / 2, B_d = (I h + A h^2 / 2) B.
 
 Cost over N steps: sum w_k [q_e e_k^2 + q_psi (psi_k - psi_ss,k)^2] + q_u (u_k - r_path,k)^2
 + q_du (u_k - u_k-1)^2, w_N = ``terminal_factor``, psi_ss = x_icr r_path / v the heading that
@@ -71,7 +71,7 @@ class LinearModelMPC(SteeringTracker):
 
     def yaw_rate_target(self, state, proj: Projection, v_ref: float, dt: float) -> float:
         cfg = self.cfg
-        v, kappa = self._horizon(proj.s, float(state.velocity_body[0]))
+        v, kappa = self._horizon(proj.s, float(state.velocity_body[0]), v_ref)
         x_icr = cfg.slip_scale * self.mass * v * v / self._lateral_stiffness
         x0 = np.array([proj.lateral, wrap_angle(float(state.rpy[2]) - proj.heading),
                        float(state.omega_body[2])])  # fmt: skip
@@ -88,19 +88,16 @@ class LinearModelMPC(SteeringTracker):
         self._u_prev = float(self.plan[0])
         return self._u_prev
 
-    def _horizon(self, s0: float, v0: float) -> tuple[np.ndarray, np.ndarray]:
-        """Speeds (m/s) and path curvatures (1/m) at the N steps ahead."""
+    def _horizon(self, s0: float, v0: float, v_ref: float) -> tuple[np.ndarray, np.ndarray]:
+        """Speeds (m/s) and path curvatures (1/m) at the N steps ahead: the speed target
+        ``v_ref`` (m/s; it already looks 2 L + 5 m ahead for curves) approached from ``v0`` at
+        the speed loop's acceleration limits."""
         cfg = self.cfg
         h, n = cfg.horizon_step, cfg.horizon_steps
-        v = np.empty(n)
-        s, speed = s0, max(v0, V_FLOOR)
-        look = max(cfg.lookahead_min, cfg.lookahead_time * speed)
-        for k in range(n):
-            v[k] = speed
-            target = self.target_speed(s, look)
-            speed += min(max(target - speed, -cfg.max_decel * h), cfg.max_accel * h)
-            speed = max(speed, V_FLOOR)
-            s += v[k] * h
+        v0 = max(v0, V_FLOOR)
+        rate = cfg.max_accel if v_ref > v0 else -cfg.max_decel
+        steps = v0 + rate * h * np.arange(n)
+        v = np.maximum(np.minimum(steps, v_ref) if rate > 0 else np.maximum(steps, v_ref), V_FLOOR)
         s_k = s0 + np.concatenate(([0.0], np.cumsum(v[:-1]) * h))
         return v, self.curvature_at(s_k)
 
