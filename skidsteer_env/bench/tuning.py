@@ -20,7 +20,10 @@ winners as ``assets/baselines/{stanley,mpc,navigator-tc}.yaml`` (``NAME:tuned``)
 
     nice python -m skidsteer_env.bench.tuning --out runs/tuning --jobs 2 [--write]
 
-The episodes are kept in ``OUT/tune`` and ``OUT/confirm`` (the bench's store): a rerun resumes.
+The episodes are kept in ``OUT/tune`` and ``OUT/confirm`` (the bench's store): a rerun resumes,
+and a larger ``--samples`` (a power of 2) adds points to the same Sobol sequence. The shipped
+files come from the defaults (6 courses of 150 m, 8 points, 216 episodes): 27 min with
+``--jobs 2`` on the shared 2-core machine.
 """
 
 from __future__ import annotations
@@ -186,7 +189,7 @@ def write_assets(record: dict[str, Any], folder: Path) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path("runs/tuning"))
-    ap.add_argument("--samples", type=int, default=4, help="Sobol points per baseline")
+    ap.add_argument("--samples", type=int, default=8, help="Sobol points per baseline")
     ap.add_argument("--courses", type=int, default=6, help="procedural training courses")
     ap.add_argument("--length", type=float, default=150.0, help="m of each course")
     ap.add_argument("--episodes", type=int, default=1, help="seeds per course when tuning")
