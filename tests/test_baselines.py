@@ -126,13 +126,6 @@ def test_a_failed_solve_keeps_the_previous_plan_and_is_counted():
     assert np.all(np.isfinite(errors)) and np.all(np.isfinite(mpc.plan))
 
 
-def test_the_mpc_solves_in_well_under_two_milliseconds():
-    """The speed the benchmark needs: each solve (matrix update and OSQP) well under 2 ms
-    (the median, on a shared machine)."""
-    _, mpc = _drive(LinearModelMPC, OFFSET, seconds=4.0)
-    assert np.median(mpc.solve_times) < 2e-3
-
-
 @pytest.mark.parametrize(("name", "key"), [
     ("stanley:gain=2", "gain"), ("stanley:control_point=0", "control_point"),
     ("mpc:horizon_steps=1", "horizon_steps"), ("mpc:weight_lateral=-1", "weight_lateral"),

@@ -126,7 +126,7 @@ class _TrackingQP:
         self._entries[len(rows) - len(fixed) :] = fixed
         self.solver.setup(
             self._hessian(), np.zeros(4 * n), self._a, lo, hi, warm_starting=True, verbose=False,
-            polish=False, eps_abs=1e-4, eps_rel=1e-4, max_iter=cfg.solver_max_iter,
+            polishing=False, eps_abs=1e-4, eps_rel=1e-4, max_iter=cfg.solver_max_iter,
         )  # fmt: skip
         self._first = True
 
