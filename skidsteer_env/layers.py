@@ -26,7 +26,7 @@ FLOORS: tuple[Floor, ...] = (
     Floor("model", "the vehicle model: elements, multibody, tires, power, terrain, effects, the "
           "simulator that steps them, and the run-file format its commands are logged in",
           ("elements", "vehicle", "power", "terrain", "effects", "energy", "health",
-           "core_step", "query", "sim", "runfile")),
+           "core_step", "query", "sim_signals", "sim", "runfile")),
     Floor("tasks", "what the vehicle is asked to do: courses, the navigator, scenarios",
           ("courses", "control", "scenarios")),
     Floor("views", "3D scenes, cameras, video and the replay of a recorded run", ("view",)),

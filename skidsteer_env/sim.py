@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import math
 import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
@@ -39,8 +38,7 @@ from skidsteer_env.errors import SkidSteerError
 from skidsteer_env.kernel import Direct
 from skidsteer_env.power.system import PowerSystem
 from skidsteer_env.query import read_ground_kernel
-from skidsteer_env.recording import Recorder, SpoolRecorder
-from skidsteer_env.runfile.commands import CommandLog
+from skidsteer_env.sim_signals import SignalRecording
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import GroundModel, as_terrain
 from skidsteer_env.terrain.heightmap import height_normal_kernel
@@ -92,7 +90,7 @@ class VehicleState:
         return self.rotation.T @ ((self.velocity - self.previous_velocity) / self.time_step)
 
 
-class Simulator(HoldsWorld):
+class Simulator(SignalRecording, HoldsWorld):
     """A vehicle on a terrain, stepped at ``sim.time_step``.
 
     Parameters
@@ -145,8 +143,7 @@ class Simulator(HoldsWorld):
         self._tile = self.terrain.ground_tile(self.client)
         self.soil_strength_scale = 1.0  # the soil_strength effect's factor
         self.command = IDLE
-        self.recorder = Recorder()
-        self.command_log = CommandLog()
+        self._new_recording()
         self.recording = False
         self._log_rate_rows = True
         # callables returning extra named floats for each recorded row (e.g. a driver's errors)
@@ -362,8 +359,7 @@ class Simulator(HoldsWorld):
         self.command = IDLE
         self.restart_clock()
         self.substeps = 0
-        self.recorder = Recorder()
-        self.command_log = CommandLog()
+        self._new_recording()
         self._yaw_last = (0.0, 0.0)
         self._lin = self._prev_lin = None
         self._query(GEOMETRY)
@@ -413,25 +409,6 @@ class Simulator(HoldsWorld):
         self.restart_clock()
         self.substeps = 0
         return self.state
-
-    def start_recording(self, at_log_rate: bool = True, spool: bool = False) -> None:
-        """Record signals (at the log rate; or only at :meth:`record_now` calls), every
-        command change (:attr:`command_log`) and energy flows from now on; ``spool``: the
-        rows go to disk as they come (:mod:`skidsteer_env.recording`), so a long run's memory
-        stays flat, and :meth:`signals` reads them back."""
-        self.recording = True
-        self._log_rate_rows = at_log_rate
-        self.recorder = SpoolRecorder() if spool else Recorder()
-        self.command_log = CommandLog(spool)
-        self.reset_energy()
-        yaw = math.degrees(self.state.rpy[2])
-        self._yaw_last = (yaw, yaw)  # the unwrapped yaw starts at the wrapped one
-        self._record()
-
-    def record_now(self) -> None:
-        """Append a row of signals of the present state (e.g. at a measured test's times)."""
-        self._query()
-        self._record()
 
     def _stored(self) -> dict[str, float]:
         """Energy (J) every element stores in the present state, by account."""
@@ -589,56 +566,6 @@ class Simulator(HoldsWorld):
         if self.recording and self._log_rate_rows and self.substeps % self.log_every == 0:
             self._query()
             self._record()
-
-    # ------------------------------------------------------------------ signals
-    def _record(self) -> None:
-        if not self._stepped:
-            return
-        row = self._row()
-        self._yaw_last = row["yaw_deg"], row["yaw_unwrapped_deg"]
-        self.recorder.append(row)
-
-    def signal_names(self) -> list[str]:
-        """The names of the signals this simulator records (``time_s`` first)."""
-        return list(self._row())
-
-    def _row(self) -> dict[str, float]:
-        """The signals of the present state, by name."""
-        s, st = self.state, self.st
-        row: dict[str, float] = {
-            "time_s": self.time,
-            "x_m": s.position[0],
-            "y_m": s.position[1],
-            "z_m": s.position[2],
-            "roll_deg": math.degrees(s.rpy[0]),
-            "pitch_deg": math.degrees(s.rpy[1]),
-            "yaw_deg": math.degrees(s.rpy[2]),
-            "roll_rate_rad_s": s.omega_body[0],
-            "pitch_rate_rad_s": s.omega_body[1],
-            "yaw_rate_rad_s": s.omega_body[2],
-            "vx_m_s": s.velocity_body[0],
-            "vy_m_s": s.velocity_body[1],
-            "vz_m_s": s.velocity_body[2],
-            "ax_m_s2": s.accel_body[0],
-            "ay_m_s2": s.accel_body[1],
-            "az_m_s2": s.accel_body[2],
-        }
-        yaw, (last, unwrapped) = row["yaw_deg"], self._yaw_last
-        row["yaw_unwrapped_deg"] = unwrapped + (yaw - last + 180.0) % 360.0 - 180.0
-        for axis, q in zip("xyzw", st.quat, strict=True):
-            row[f"quat_{axis}"] = q
-        for i, w in enumerate(WHEELS.names):
-            row[f"wheel_{w}_angle_rad"] = st.spin_angle[i]
-        for element in self.elements:
-            element.record(row, st)
-        for hook in self.signal_hooks:
-            row.update(hook())
-        return row
-
-    def signals(self) -> Mapping[str, np.ndarray]:
-        """Recorded signals as columns (``time_s`` first): arrays by name, or a
-        :class:`~skidsteer_env.recording.Signals` mapping that reads them from the spool."""
-        return self.recorder.columns()
 
 
 def _ledger_difference(now: dict, then: dict | None) -> dict:
