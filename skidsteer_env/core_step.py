@@ -103,7 +103,7 @@ class CoreStep:
         """One substep's computation (the loads written, summed and kept for the ledger);
         ``close``: first book the last step's loads with the present velocities."""
         st, request, drivetrain = self.st, self.request, self.drivetrain
-        if request.sim.command is not request._last:
+        if request.command is not request._last:
             self._new_command(st)
         power = drivetrain.power
         if st.dt != self._dt:  # the power system's factors for this step
@@ -172,7 +172,7 @@ class CoreStep:
         fixed = request.take_command(st)
         self._speed_mode = fixed is None
         if fixed is None:
-            left, right = request.sim.command.side_speed
+            left, right = request.command.side_speed
             self._left, self._right = float(left), float(right)  # the kernel's argument types
         else:
             self.torque_request[:] = fixed

@@ -142,7 +142,8 @@ class Simulator(SignalRecording, HoldsWorld):
         self.ground = self.terrain.build_pybullet(self.client)
         self._tile = self.terrain.ground_tile(self.client)
         self.soil_strength_scale = 1.0  # the soil_strength effect's factor
-        self.command = IDLE
+        self.friction_scale = 1.0  # set_friction_scale's
+        self._command = IDLE  # the present command (the drive request is given each new one)
         self._new_recording()
         self.recording = False
         self._log_rate_rows = True
@@ -153,6 +154,16 @@ class Simulator(SignalRecording, HoldsWorld):
         self._stepped = False  # a substep has run (the first recorded row needs its loads)
         self._build_vehicle(vehicle)
         self.reset()
+
+    @property
+    def command(self) -> DriveCommand:
+        """The present drive command; setting it gives it to the drive request element."""
+        return self._command
+
+    @command.setter
+    def command(self, command: DriveCommand) -> None:
+        self._command = command
+        self._request.command = command
 
     # ------------------------------------------------------------------ setup
     def _build_vehicle(self, vehicle: VehicleConfig) -> None:
@@ -198,10 +209,11 @@ class Simulator(SignalRecording, HoldsWorld):
         self.static_wheel_load = cfg.total_mass * self.sim_cfg.gravity / n  # N, a wheel's share
         self.tires = Tires(cfg.tire)
         self.suspension = Suspension(cfg, body.arm_dirs)
+        self._request = DriveRequest(cfg.drive, self._command)
         core: list[ForceElement] = [
             self.tires,
             self.suspension,
-            DriveRequest(cfg.drive, self),
+            self._request,
             Drivetrain(cfg, self.power),
         ]
         if cfg.aero.cd_a > 0.0:
@@ -212,8 +224,7 @@ class Simulator(SignalRecording, HoldsWorld):
         build = Build(
             cfg, self.sim_cfg, body, self.loads, self.ledger, st, self._scale_soil_strength
         )
-        self.ground_model = GroundModel(self.terrain, cfg.tire)
-        self._attach_ground()
+        self._new_ground_model(1.0)
         for element in self.elements:
             element.bind(build)
         self._after = [e for e in self.elements if type(e).overrides("after_step")]
@@ -273,8 +284,7 @@ class Simulator(SignalRecording, HoldsWorld):
         self.ground = self.terrain.build_pybullet(self.client)
         self._tile = self.terrain.ground_tile(self.client)
         strength = self.ground_model.soil_strength  # a new ground keeps the soil strength
-        self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
-        self._attach_ground()
+        self._new_ground_model(strength)
 
     def _scale_soil_strength(self, factor: float) -> None:
         """The soil_strength effect's factor: the soils' strength the library's times it."""
@@ -292,8 +302,29 @@ class Simulator(SignalRecording, HoldsWorld):
         vehicle has one); takes effect from the next substep."""
         strength = strength * self.soil_strength_scale
         if strength != self.ground_model.soil_strength:
-            self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
-            self._attach_ground()
+            self._new_ground_model(strength)
+
+    def lift(self, dz: float) -> None:
+        """Move the vehicle ``dz`` m up (down if negative) as it stands, its tire states reset:
+        a drop test's start."""
+        com, quat = pb.getBasePositionAndOrientation(self.body.body, physicsClientId=self.client)
+        pb.resetBasePositionAndOrientation(self.body.body, [com[0], com[1], com[2] + dz], quat,
+                                           physicsClientId=self.client)  # fmt: skip
+        self.tires.reset()
+
+    def set_friction_scale(self, scale: float) -> None:
+        """Scale the hard-ground friction of every soil by ``scale`` (1: the library's); kept
+        through later soil-strength and terrain changes; takes effect from the next substep."""
+        self.friction_scale = float(scale)
+        self.ground_model.scale_friction(self.friction_scale)
+
+    def _new_ground_model(self, strength: float) -> None:
+        """The ground model of the present terrain at soil ``strength``, with the friction
+        scale, attached to the substep's records."""
+        self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
+        if self.friction_scale != 1.0:
+            self.ground_model.scale_friction(self.friction_scale)
+        self._attach_ground()
 
     def _ground_surface(self) -> None:
         """The surface's query of the substep: its kernel called past numba's dispatch (the

@@ -328,7 +328,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             self.sim.set_soil_strength(soil)
         if rand.friction:
             friction = 1.0 + rng.uniform(-1.0, 1.0) * rand.friction
-            self.sim.ground_model.scale_friction(friction)
+            self.sim.set_friction_scale(friction)
         cg = vehicle.chassis.cg[2] - self.base_vehicle.chassis.cg[2]
         self.conditions = {
             "mass_kg": float(vehicle.chassis.mass),

@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pybullet as pb
 
 from skidsteer_env.config import SimConfig, VehicleConfig, load_vehicle, with_overrides
 from skidsteer_env.measured.noise import noise_sigma
@@ -237,12 +236,7 @@ def _place(sim: Simulator, test: MeasuredTest, course) -> None:
     sim.reset(x=x, y=y, yaw=yaw, speed=speed)
     init = test.spec.initial
     if init.drop_m > 0.0:
-        body, cid = sim.body.body, sim.client
-        com, quat = pb.getBasePositionAndOrientation(body, cid)
-        pb.resetBasePositionAndOrientation(
-            body, [com[0], com[1], com[2] + init.drop_m], quat, physicsClientId=cid
-        )
-        sim.tires.reset()
+        sim.lift(init.drop_m)
     if init.hold_s > 0.0:
         w = speed / sim.cfg.tire.radius
         sim.run(init.hold_s, DriveCommand.speeds(w, w))

@@ -91,7 +91,7 @@ def settle(options: ScenarioOptions) -> ScenarioResult:
     duration = p.duration
     sim = make_simulator(options)
     sim.reset()
-    _lift(sim, p.drop)
+    sim.lift(p.drop)
     sim.start_recording()
     sim.run(duration, DriveCommand(), stop=HealthGuard())
     check_state(sim)
@@ -132,16 +132,6 @@ def settle(options: ScenarioOptions) -> ScenarioResult:
     }
     result = ScenarioResult(summary, sig, plots)
     return as_measured_test(result, sim, options, "settle", initial=initial)
-
-
-def _lift(sim: Simulator, dz: float) -> None:
-    import pybullet as pb
-
-    com, quat = pb.getBasePositionAndOrientation(sim.body.body, physicsClientId=sim.client)
-    pb.resetBasePositionAndOrientation(
-        sim.body.body, [com[0], com[1], com[2] + dz], quat, physicsClientId=sim.client
-    )
-    sim.tires.reset()
 
 
 def _pitch_drift(sig: dict[str, np.ndarray], yaw0: float) -> tuple[float, float, float]:

@@ -107,9 +107,9 @@ class DriveRequest(ForceElement):
     name = "drive_request"
     stage = "request"
 
-    def __init__(self, cfg: DriveConfig, sim) -> None:
+    def __init__(self, cfg: DriveConfig, command: DriveCommand) -> None:
         self.drive = WheelDrive(cfg)
-        self.sim = sim  # holds the present command
+        self.command = command  # the present command, pushed down by the simulator
         self._last = None
         self._fixed: np.ndarray | None = None
 
@@ -118,9 +118,9 @@ class DriveRequest(ForceElement):
         self._last = None
 
     def take_command(self, st: SubstepState) -> np.ndarray | None:
-        """Read the simulator's present command (a new one): publish its brake request, and
-        return its fixed wheel torques (None: speed targets, tracked every substep)."""
-        cmd = self.sim.command
+        """Take the present command (a new one): publish its brake request, and return its
+        fixed wheel torques (None: speed targets, tracked every substep)."""
+        cmd = self.command
         self._last = cmd
         brakes = self.drive.brakes(cmd)
         if brakes is not st.brake_request:  # (a repeated capacity comes as the same array)
@@ -130,7 +130,7 @@ class DriveRequest(ForceElement):
         return self._fixed
 
     def compute(self, st: SubstepState) -> None:
-        cmd = self.sim.command
+        cmd = self.command
         if cmd is not self._last:  # a new command: its brakes and fixed torques once
             self.take_command(st)
         if self._fixed is not None:
