@@ -125,6 +125,8 @@ def test_a_suite_benchmark_writes_pooled_tables_and_rliable_figures(tmp_path):
     nav = agg[(agg.policy == "navigator") & (agg.course == "procedural")].set_index("estimator")
     # the navigator is the normaliser: its median episode on each case scores 0
     assert abs(nav.loc["median", "value"]) < 0.05
+    sets = pd.read_csv(out / "conditions.csv")
+    assert set(sets.conditions) == {"nominal", "noisy"} and (sets.n == 2).all()
 
 
 def test_a_part_of_a_suite_stores_its_episodes_under_the_whole_suite_s_keys(tmp_path):

@@ -73,6 +73,7 @@ class BenchResult:
     gains: pd.DataFrame  # per-segment gains over the navigator
     aggregates: pd.DataFrame  # rliable's median, IQM, mean, optimality gap of the composite
     profiles: pd.DataFrame  # performance profiles of the composite
+    conditions: pd.DataFrame  # a suite's procedural cases by condition set
 
     def to_dict(self) -> dict[str, Any]:
         """Everything but the segments, for ``bench.json``."""
@@ -89,6 +90,7 @@ class BenchResult:
             "scores": analysis.scores(self.episodes),
             "summary": _records(self.summary), "comparison": _records(self.comparison),
             "weakness": _records(self.weakness), "aggregates": _records(self.aggregates),
+            "conditions": _records(self.conditions),
             "episodes": _records(self.episodes),
         }  # fmt: skip
 
@@ -123,6 +125,7 @@ def bench(
         segments, analysis.summary(episodes, settings.seed),
         analysis.comparison(episodes, settings.seed), table, gains,
         analysis.aggregates(episodes, settings.seed), analysis.profiles(episodes, settings.seed),
+        analysis.by_condition_set(episodes, settings.seed),
     )  # fmt: skip
 
 

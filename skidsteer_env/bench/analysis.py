@@ -205,3 +205,29 @@ def profiles(episodes: pd.DataFrame, seed: int) -> pd.DataFrame:
             rows += [{"policy": policy, "course": group, "tau": float(t), "fraction": float(f),
                       "ci_low": float(a), "ci_high": float(b)} for t, f, a, b in curve]  # fmt: skip
     return pd.DataFrame(rows)
+
+
+def by_condition_set(episodes: pd.DataFrame, seed: int) -> pd.DataFrame:
+    """For a suite's procedural cases, per policy (not the navigator) and condition set
+    (``case_conditions``): the policy's success rate, its mean composite and the mean paired
+    composite difference from the navigator, with intervals from a bootstrap over the set's
+    episodes (one stratum)."""
+    if "case_conditions" not in episodes or REFERENCE not in set(episodes.policy):
+        return pd.DataFrame()
+    rows = []
+    labelled = episodes[episodes.case_conditions.fillna("") != ""]
+    for label, part in labelled.groupby("case_conditions", sort=False):
+        courses = [c for c in dict.fromkeys(part.course) if _scored(part, c)]
+        for policy in dict.fromkeys(part.policy):
+            if policy == REFERENCE or not courses:
+                continue
+            mine = part[part.policy == policy]
+            pair = _paired_pool(part, policy, courses, REFERENCE)
+            rng = stats.rng_for(seed, policy, label, "by-set")
+            result = stats.paired_comparison([pair[0]], [pair[1]], rng)
+            rows.append({"policy": policy, "conditions": label, "n": result["n"],
+                         "success": float(mine.success.mean()),
+                         "composite": float(np.nanmean(pair[0])) if pair[0].size else math.nan}
+                        | {k: result[k] for k in ("delta", "delta_ci_low", "delta_ci_high",
+                                                  "beats")})  # fmt: skip
+    return pd.DataFrame(rows)

@@ -34,7 +34,7 @@ def write_bench(result: BenchResult, out_dir: str | os.PathLike) -> Path:
     tables = {"bench.csv": result.episodes, "summary.csv": result.summary,
               "comparison.csv": result.comparison, "weakness.csv": result.weakness,
               "segments.csv": result.segments, "aggregates.csv": result.aggregates,
-              "profiles.csv": result.profiles}  # fmt: skip
+              "profiles.csv": result.profiles, "conditions.csv": result.conditions}  # fmt: skip
     for name, table in tables.items():
         with atomic_path(out / name) as tmp:
             table.to_csv(tmp, index=False)
@@ -72,6 +72,8 @@ def markdown(result: BenchResult) -> str:
         parts.append(_aggregates_md(result.aggregates))
     if not result.comparison.empty:
         parts.append(_comparison_md(result.comparison))
+    if not result.conditions.empty:
+        parts.append(_conditions_md(result.conditions))
     if not result.weakness.empty:
         parts.append(_weakness_md(result.weakness))
     return "\n".join(parts)
@@ -144,6 +146,19 @@ def _comparison_md(table: pd.DataFrame) -> str:
     header = ["policy", "versus", "course", "composite difference (paired)", "P(better)",
               "beats (interval above 0)"]  # fmt: skip
     return _table(header, rows)
+
+
+def _conditions_md(table: pd.DataFrame) -> str:
+    """The procedural cases by condition set, against the navigator."""
+    rows = [[label(r.policy), r.conditions, str(r.n), f"{r.success:.2f}", f"{r.composite:+.3f}",
+             _ci(r.delta, r.delta_ci_low, r.delta_ci_high), "yes" if r.beats else "no"]
+            for r in table.itertuples()]  # fmt: skip
+    header = ["policy", "condition set", "n", "success", "composite", "composite - navigator",
+              "beats"]  # fmt: skip
+    return (
+        "Procedural cases by condition set (observation noise reaches the learned policies "
+        "only: the trackers read the true state):\n\n" + _table(header, rows)
+    )
 
 
 def _aggregates_md(table: pd.DataFrame) -> str:
