@@ -148,10 +148,27 @@ def profiles_figure(table: pd.DataFrame):
             ax.plot(g.tau, g.fraction, color=f"C{k}", label=label(policy))
             ax.fill_between(g.tau, g.ci_low, g.ci_high, color=f"C{k}", alpha=0.2, lw=0)
         ax.axvline(0.0, color="0.5", lw=0.8, ls=":")
+        ax.set_xlim(*_profile_span(table[table.course == group]))
         ax.set_xlabel("composite score tau (0: the navigator's typical episode)", fontsize=8)
-        ax.set_ylabel("fraction of episodes scoring above tau", fontsize=8)
+        ax.set_ylabel("fraction of episodes scoring above tau\n(a failed one scores -1)",
+                      fontsize=8)  # fmt: skip
         ax.set_title(group, fontsize=9)
         ax.set_ylim(0.0, 1.02)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside right upper", fontsize=8, frameon=False)
     return fig
+
+
+def _profile_span(table: pd.DataFrame) -> tuple[float, float]:
+    """The tau range where some profile falls, past the failures' step at -1 (with a margin)."""
+    falling = []
+    for _, g in table.groupby("policy", sort=False):
+        f = g.fraction.to_numpy(float)
+        tau = g.tau.to_numpy(float)
+        inner = (f < f[1] - 1e-9) & (f > 1e-9)  # below the value just past -1, above 0
+        falling += list(tau[inner])
+    if not falling:
+        return -1.0, 1.0
+    lo, hi = min(falling), max(falling)
+    margin = 0.1 * max(hi - lo, 0.05)
+    return max(-1.0, lo - margin), min(1.0, hi + margin)

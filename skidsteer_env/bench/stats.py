@@ -168,7 +168,7 @@ def paired_comparison(
 # pooled scores with stratified bootstrap intervals, and performance profiles (the fraction of
 # episodes scoring above tau, as a function of tau). The estimators are theirs; the code ours.
 OPTIMALITY_THRESHOLD = 0.0  # gamma: the navigator's typical episode
-PROFILE_TAUS = np.linspace(-1.0, 1.0, 81)
+PROFILE_TAUS = np.linspace(-1.0, 1.0, 401)
 
 
 def optimality_gap(x: np.ndarray, axis: int = -1) -> np.ndarray:
@@ -216,7 +216,9 @@ def performance_profile(
     pooled = np.concatenate(values)
     resampled = _resampled(values, rng)  # (R, n)
     fraction = (pooled[:, None] > taus[None, :]).mean(axis=0)
-    boot = (resampled[:, :, None] > taus[None, None, :]).mean(axis=1)  # (R, T)
+    boot = np.concatenate([(resampled[:, :, None] > part[None, None, :]).mean(axis=1)
+                           for part in np.array_split(taus, max(1, taus.size // 50))],
+                          axis=1)  # (R, T), in blocks of taus to bound the memory  # fmt: skip
     lo, hi = np.quantile(boot, [(1 - CONFIDENCE) / 2, (1 + CONFIDENCE) / 2], axis=0)
     return fraction, lo, hi
 
