@@ -301,8 +301,8 @@ def _cluster(args: argparse.Namespace) -> dict[str, Any]:
     """``ray.init``'s arguments: on a cluster, ship this repository's packages to the workers;
     a local Ray shares the file system, and gets a CPU per runner even beyond the cores (each
     runner asks for one: more runners than cores would otherwise wait for ever)."""
-    if args.address is None:
-        return {"num_cpus": max(os.cpu_count() or 1, args.num_env_runners)}
+    if args.address is None:  # "local": a private instance, whatever other Ray runs here
+        return {"address": "local", "num_cpus": max(os.cpu_count() or 1, args.num_env_runners)}
     root = AGENTS.parent
     modules = [str(root / "agents"), str(root / "skidsteer_env")]
     return {"address": args.address, "runtime_env": {"py_modules": modules}}

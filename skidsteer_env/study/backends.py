@@ -187,7 +187,8 @@ class RayBackend:
         options: dict[str, Any] = {"log_to_driver": False, "logging_level": logging.WARNING}
         if self.address is None:
             options |= {"num_cpus": self.jobs or cpu_count(), "include_dashboard": False}
-        ray.init(address=self.address, **options)
+        # "local": a private instance even where another (or a stale record of one) exists
+        ray.init(address=self.address or "local", **options)
 
     def _drain(self, ray, pending: collections.deque, on_record: OnRecord, fn: Task) -> None:
         task = ray.remote(num_cpus=1)(fn)
