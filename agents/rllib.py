@@ -48,7 +48,6 @@ import numpy as np
 import yaml
 
 from agents.settings import TrainSettings
-from skidsteer_env.config.base import apply_overrides, load_yaml
 from skidsteer_env.envs import ENV_ID
 from skidsteer_env.envs.course_following import CourseFollowingEnv
 from skidsteer_env.envs.vector_env import CourseFollowingVectorEnv
@@ -130,10 +129,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def settings(args: argparse.Namespace) -> dict[str, Any]:
     """The resolved settings (file, --set, --course), as ``train.py`` resolves them."""
-    cfg = apply_overrides(load_yaml(args.config), args.overrides)
-    if args.course:
-        cfg = apply_overrides(cfg, {"env.course": args.course}, "--course")
-    return cfg
+    from agents.train import resolved
+
+    return resolved(args.config, args.overrides, args.course)
 
 
 def checked(args: argparse.Namespace) -> tuple[dict[str, Any], TrainSettings]:

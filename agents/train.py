@@ -98,10 +98,17 @@ def parse_args(argv: list[str] | None = None, prog: str | None = None) -> argpar
 def settings(args: argparse.Namespace) -> dict[str, Any]:
     """The resolved settings as written (the run's ``config.yaml``): file, then --set, then the
     flags; :class:`~agents.settings.TrainSettings` checks them."""
-    cfg = apply_overrides(load_yaml(args.config or AGENTS / f"{args.algo}.yaml"), args.overrides)
-    if args.course:
-        cfg = apply_overrides(cfg, {"env.course": args.course}, "--course")
-    return cfg | {"algo": args.algo}
+    config = args.config or AGENTS / f"{args.algo}.yaml"
+    return resolved(config, args.overrides, args.course) | {"algo": args.algo}
+
+
+def resolved(config: str | os.PathLike, overrides: list[str], course: str | None) -> dict:
+    """A settings file with the ``--set`` overrides and the ``--course`` flag applied (the
+    order every training command resolves them in)."""
+    cfg = apply_overrides(load_yaml(config), overrides)
+    if course:
+        cfg = apply_overrides(cfg, {"env.course": course}, "--course")
+    return cfg
 
 
 def make_env(env_kwargs: dict[str, Any], seed: int, rank: int, expert: str | None = None):

@@ -40,12 +40,11 @@ def suite_settings(
     ``observation_noise``."""
     from skidsteer_env.bench.protocol import Settings
 
+    ids = {c.course for c in suite.cases}
+    if len(ids) != len(suite.cases) or ids & set(suite.courses):
+        raise ConfigError(suite.name, "cases", "a course appears twice", "each course once")
     cases = {c.course: c for c in suite.cases} if "cases" in parts else {}
     named = list(suite.courses) if "courses" in parts else []
-    if len(set(c.course for c in suite.cases)) != len(suite.cases) or (
-        set(c.course for c in suite.cases) & set(suite.courses)
-    ):
-        raise ConfigError(suite.name, "cases", "a course appears twice", "each course once")
     if not cases and not named:
         raise ConfigError(suite.name, "--only", f"the suite has no {', '.join(parts)}",
                           "a part the suite has")  # fmt: skip

@@ -163,11 +163,16 @@ class Navigator:
             np.clip(2.0 * v_steer * math.sin(bearing) / dist, -cfg.max_yaw_rate, cfg.max_yaw_rate)
         )
         torque = self.rate_loops(state, r_ref, v_ref, dt)
+        self.record_errors(proj, yaw, v_ref)
+        return DriveCommand.sides(float(torque[0]), float(torque[1]))
+
+    def record_errors(self, proj: Projection, yaw: float, v_ref: float) -> None:
+        """This control step's ``errors``: progress, cross-track and heading error at ``proj``
+        for the vehicle's ``yaw`` (rad), and the speed target ``v_ref`` (m/s)."""
         self.errors.s = proj.s
         self.errors.cross_track = proj.lateral
         self.errors.heading = wrap_angle(yaw - proj.heading)
         self.errors.speed_target = v_ref
-        return DriveCommand.sides(float(torque[0]), float(torque[1]))
 
     def rate_loops(self, state, r_ref: float, v_ref: float, dt: float) -> np.ndarray:
         """The inner loops every path tracker here shares: yaw-rate PI with the turning

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from skidsteer_env.control.navigator import Navigator
-from skidsteer_env.control.path import Projection, wrap_angle
+from skidsteer_env.control.path import Projection
 from skidsteer_env.vehicle.drive import DriveCommand
 
 
@@ -44,16 +44,11 @@ class SteeringTracker(Navigator):
     def command(self, state, dt: float) -> DriveCommand:
         """Left/right wheel torques for the vehicle ``state`` (a :class:`VehicleState`)."""
         cfg = self.cfg
-        x, y = float(state.position[0]), float(state.position[1])
         v = float(state.velocity_body[0])
-        proj = self.path.project(x, y, self._s_hint)
-        self._s_hint = proj.s
+        proj = self.locate(float(state.position[0]), float(state.position[1]))
         v_ref = self.target_speed(proj.s, max(cfg.lookahead_min, cfg.lookahead_time * abs(v)))
         r_ref = self.yaw_rate_target(state, proj, v_ref, dt)
         r_ref = min(max(r_ref, -cfg.max_yaw_rate), cfg.max_yaw_rate)
         torque = self.rate_loops(state, r_ref, v_ref, dt)
-        self.errors.s = proj.s
-        self.errors.cross_track = proj.lateral
-        self.errors.heading = wrap_angle(float(state.rpy[2]) - proj.heading)
-        self.errors.speed_target = v_ref
+        self.record_errors(proj, float(state.rpy[2]), v_ref)
         return DriveCommand.sides(float(torque[0]), float(torque[1]))
