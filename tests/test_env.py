@@ -298,6 +298,37 @@ def test_soil_and_friction_randomisation_draw_fresh_values_each_reset():
         gym.make(ENV_ID, course="flat", randomise={"mass": 1.5})
 
 
+def test_randomised_observation_noise_draws_its_std_each_reset_and_perturbs_only_the_sensed():
+    """``randomise.observation_noise``: a std drawn in [0, ceiling] at each reset, the episode
+    otherwise the noise-free one (the draw comes last); the sensed entries' deviation from the
+    noise-free observation has the drawn std, the others none."""
+    from skidsteer_env.envs.observations import SENSED_SIZE
+
+    options = dict(SHORT, observation_extras=["previous_action", "speed_ahead"])
+    noisy = gym.make(ENV_ID, **options, randomise={"observation_noise": 0.3})
+    clean = gym.make(ENV_ID, **options)
+    stds = []
+    for seed in range(6):
+        obs, info = noisy.reset(seed=seed)
+        ref, ref_info = clean.reset(seed=seed)
+        std = info["conditions"]["observation_noise"]
+        assert 0.0 <= std <= 0.3 and ref_info["conditions"]["observation_noise"] == 0.0
+        deviations = [obs - ref]
+        for _ in range(40):
+            action = np.array([0.3, 0.3], dtype=np.float32)
+            deviations.append(noisy.step(action)[0] - clean.step(action)[0])
+        d = np.array(deviations)
+        assert np.all(d[:, SENSED_SIZE:] == 0.0)
+        # 41 x 27 draws: the sample std is within 10 % of the drawn std (many sigmas)
+        assert np.std(d[:, :SENSED_SIZE]) == pytest.approx(std, rel=0.1)
+        stds.append(std)
+    again, info = noisy.reset(seed=3)
+    assert info["conditions"]["observation_noise"] == stds[3]
+    assert len(set(stds)) == len(stds)
+    noisy.close()
+    clean.close()
+
+
 def test_weaker_soil_sinks_the_vehicle_deeper():
     from skidsteer_env.sim import Simulator
 

@@ -57,8 +57,9 @@ not observe (a grade, soft soil, a mass other than the nominal; Astrom and Murra
 
 ``observation_noise`` (default 0): Gaussian noise of that standard deviation (in the scaled units
 above) on entries 0-26, the sensed ones, drawn from a generator seeded at each reset (the same
-seed, the same noise); the navigator, the residual's navigator torques and the extras read the
-simulator state and never see it.
+seed, the same noise); ``randomise.observation_noise`` adds a draw in [0, its value] to the std at
+each reset (``info["conditions"]["observation_noise"]`` is the episode's); the navigator, the
+residual's navigator torques and the extras read the simulator state and never see it.
 
 Mirror symmetry: the vehicle and the task are symmetric about the vehicle's x-z plane, so the
 mirror image of a state is as valid a state, and the navigator's action there is the mirror of
@@ -219,6 +220,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self.difficulty_range = (0.0, cfg.random_difficulty)
         self.conditions: dict[str, float] = {}
         self._noise_rng: np.random.Generator | None = None
+        self._noise_std = 0.0
 
     def set_difficulty(self, high: float, low: float = 0.0) -> None:
         """Procedural courses draw their difficulty uniformly in [low, high] (both in [0, 1])
@@ -250,9 +252,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self.sim.reset(seed=sim_seed, x=x, y=y, yaw=yaw, speed=speed)
         self._start_soc(rng)
         self.conditions["speed_scale"] = scale
-        self._noise_rng = None
-        if cfg.observation_noise > 0.0:
-            self._noise_rng = np.random.default_rng(int(rng.integers(0, 2**31 - 1)))
+        self._start_noise(rng)
         self._substeps = max(1, round(1.0 / (cfg.control_rate * self.sim.dt)))
         self.previous_action = np.zeros(self.action_space.shape, dtype=np.float32)
         self.navigator = Navigator(self.path, self.sim.cfg, speed=self.target_speed)
@@ -278,6 +278,19 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
                             "start_speed_m_s": speed}  # fmt: skip
         x, y = x - math.sin(yaw) * lateral, y + math.cos(yaw) * lateral  # + left of the path
         return x, y, yaw + math.radians(dyaw), speed
+
+    def _start_noise(self, rng: np.random.Generator) -> None:
+        """This episode's observation-noise std (``observation_noise``, plus a draw in
+        [0, ``randomise.observation_noise``]) and the generator of its noise."""
+        cfg = self.config
+        std = cfg.observation_noise
+        if cfg.randomise.observation_noise:
+            std += float(rng.uniform(0.0, 1.0)) * cfg.randomise.observation_noise
+        self._noise_std = float(std)
+        self._noise_rng = None
+        if std > 0.0:
+            self._noise_rng = np.random.default_rng(int(rng.integers(0, 2**31 - 1)))
+        self.conditions["observation_noise"] = self._noise_std
 
     def _start_soc(self, rng: np.random.Generator) -> None:
         """The battery's state of charge at the start: the pack's ``initial_soc``, or drawn
@@ -377,8 +390,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
 
     def _observation(self) -> np.ndarray:
         """The observation (module docstring), float32 (n_obs,)."""
-        std = self.config.observation_noise
-        return self.observation_layout.observe(self, self._noise_rng, std)
+        return self.observation_layout.observe(self, self._noise_rng, self._noise_std)
 
     def mirror_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """This environment's :func:`mirror_maps` (its action type and observation extras)."""

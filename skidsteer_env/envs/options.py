@@ -81,7 +81,8 @@ class RewardWeights(OptionSection):
 
 
 class Randomisation(OptionSection):
-    """Domain randomisation, relative half-widths drawn uniformly at each reset, in [0, 0.9]."""
+    """Domain randomisation, drawn uniformly at each reset: relative half-widths in [0, 0.9], and
+    an observation-noise std."""
 
     KEY: ClassVar[str] = "randomise"
 
@@ -92,6 +93,11 @@ class Randomisation(OptionSection):
     soil: Number = _half_width("soft-soil strength (cohesion, Bekker moduli)")
     speed: Number = _half_width("speed target")
     soc: Number = _half_width("battery state of charge at the start, about initial_soc")
+    # absolute, not relative: the noise std is already in the observation's scaled units
+    observation_noise: Number = number_field(
+        0.0, 0.0, MAX_OBSERVATION_NOISE,
+        "observation-noise std drawn in [0, this] and added to observation_noise",
+    )  # fmt: skip
 
 
 class StartPerturbation(OptionSection):
