@@ -138,14 +138,16 @@ class NavigatorPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """Action for the bound environment's current state (``observation`` is not needed)."""
+        """Action for the bound environment's current state as its sensors give it
+        (``sensed_state``: with the environment's observation noise; ``observation`` is not
+        needed)."""
         if episode_start is not None and np.any(episode_start):
             self._nav = None
         env = self.env
         if getattr(env, "residual", False):  # the environment adds the navigator itself
             return np.zeros(env.action_space.shape, dtype=np.float32), state
         nav = self._navigator()
-        cmd = nav.command(env.sim.state, env.step_time)
+        cmd = nav.command(env.sensed_state, env.step_time)  # observation noise reaches it too
         torque = np.asarray(cmd.wheel_torque) / env.sim.cfg.drive.max_wheel_torque
         action = WHEELS.side_values(torque) if env.action_space.shape[0] == 2 else torque
         return np.clip(action, -1.0, 1.0).astype(np.float32), state

@@ -329,6 +329,49 @@ def test_randomised_observation_noise_draws_its_std_each_reset_and_perturbs_only
     clean.close()
 
 
+def test_observation_noise_reaches_the_trackers_through_a_sensed_state_of_its_size():
+    """Without noise the sensed state is the simulator's own; with it, each sensed quantity
+    deviates by the noise std times its observation block's scale (position at the cross-track
+    scale, yaw at the heading error's), the roadarms not at all, one draw per step; the
+    navigator's drive and the residual's base torques then differ from the noise-free ones."""
+    from skidsteer_env.envs.observations import rotation_from_rpy
+
+    clean = gym.make(ENV_ID, **SHORT).unwrapped
+    clean.reset(seed=2)
+    assert clean.sensed_state is clean.sim.state
+    std = 0.2
+    env = gym.make(ENV_ID, **SHORT, observation_noise=std).unwrapped
+    env.reset(seed=2)
+    assert env.sensed_state is env.sensed_state  # one draw per step
+    deviations = {"position": [], "rpy": [], "velocity_body": [], "wheel_speed": []}
+    for _ in range(200):
+        truth, sensed = env.sim.state, env.sensed_state
+        assert np.array_equal(sensed.arm_angle, truth.arm_angle)
+        np.testing.assert_allclose(sensed.rotation, rotation_from_rpy(sensed.rpy), atol=1e-12)
+        for name, values in deviations.items():
+            values.append(getattr(sensed, name) - getattr(truth, name))
+        env.step(np.array([0.2, 0.2], dtype=np.float32))
+    d = {name: np.array(v) for name, v in deviations.items()}
+    assert np.all(d["position"][:, 2] == 0.0)
+    # 200 draws each: sample stds within 25 % of std x scale
+    expected = {"position": [5.0, 5.0], "rpy": [0.5, 0.5, np.pi], "velocity_body": [25.0, 5.0],
+                "wheel_speed": [60.0] * 6}  # fmt: skip
+    for name, scales in expected.items():
+        got = np.std(d[name][:, : len(scales)], axis=0)
+        np.testing.assert_allclose(got, std * np.array(scales), rtol=0.25, err_msg=name)
+    env.reset(seed=2)
+    policy = NavigatorPolicy(env)
+    clean_policy = NavigatorPolicy(clean)
+    assert np.any(policy.predict(None)[0] != clean_policy.predict(None)[0])
+    residual = gym.make(ENV_ID, **SHORT, action_type="residual", observation_noise=std).unwrapped
+    residual_clean = gym.make(ENV_ID, **SHORT, action_type="residual").unwrapped
+    residual.reset(seed=2)
+    residual_clean.reset(seed=2)
+    assert np.any(residual.action_type.base_torque != residual_clean.action_type.base_torque)
+    for e in (env, clean, residual, residual_clean):
+        e.close()
+
+
 def test_weaker_soil_sinks_the_vehicle_deeper():
     from skidsteer_env.sim import Simulator
 

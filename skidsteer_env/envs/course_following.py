@@ -58,8 +58,12 @@ not observe (a grade, soft soil, a mass other than the nominal; Astrom and Murra
 ``observation_noise`` (default 0): Gaussian noise of that standard deviation (in the scaled units
 above) on entries 0-26, the sensed ones, drawn from a generator seeded at each reset (the same
 seed, the same noise); ``randomise.observation_noise`` adds a draw in [0, its value] to the std at
-each reset (``info["conditions"]["observation_noise"]`` is the episode's); the navigator, the
-residual's navigator torques and the extras read the simulator state and never see it.
+each reset (``info["conditions"]["observation_noise"]`` is the episode's). The extras read the
+simulator and never see it. The same noise reaches the classical controllers: the navigator
+inside the ``residual`` action and the trackers run as policies (``agents.NavigatorPolicy``)
+read ``sensed_state``, the vehicle state with noise of that std times each sensed block's scale,
+in physical units (position at the cross-track scale, 0.25 m for a std of 0.05; yaw at the
+heading error's), drawn from a stream of its own.
 
 Mirror symmetry: the vehicle and the task are symmetric about the vehicle's x-z plane, so the
 mirror image of a state is as valid a state, and the navigator's action there is the mirror of
@@ -117,7 +121,8 @@ the episode ended, else None), ``progress_m``, ``target_length_m``, ``cross_trac
 ## Version history
 * v0: the environment as it is (options added since its first release are off by default and
   change no earlier episode; the environment's parts are its code's layout, not a change of
-  behaviour).
+  behaviour). One change of behaviour, under ``observation_noise`` only: the residual's
+  navigator reads the sensed state (before 2026-12-24 it read the true one).
 """
 
 from __future__ import annotations
@@ -140,6 +145,7 @@ from skidsteer_env.envs.observations import (
     OBSERVATION_LIMIT,
     SENSED_SIZE,
     ObservationLayout,
+    sensed_state,
 )
 from skidsteer_env.envs.options import (
     ACTION_TYPES,
@@ -220,7 +226,9 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self.difficulty_range = (0.0, cfg.random_difficulty)
         self.conditions: dict[str, float] = {}
         self._noise_rng: np.random.Generator | None = None
+        self._sensed_rng: np.random.Generator | None = None
         self._noise_std = 0.0
+        self._sensed: Any = None  # this step's sensed state, drawn when first asked for
 
     def set_difficulty(self, high: float, low: float = 0.0) -> None:
         """Procedural courses draw their difficulty uniformly in [low, high] (both in [0, 1])
@@ -260,7 +268,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
                                cfg.max_episode_time, cfg.reward)  # fmt: skip
         self.task.start(self.sim.state)
         self.episode_time = 0.0
-        self.action_type.plan(self.task, self.sim.state, self.step_time)
+        self.action_type.plan(self.task, self.sensed_state, self.step_time)
         return self._observation(), self._info({}) | {"conditions": dict(self.conditions)}
 
     def _start_pose(
@@ -287,9 +295,11 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         if cfg.randomise.observation_noise:
             std += float(rng.uniform(0.0, 1.0)) * cfg.randomise.observation_noise
         self._noise_std = float(std)
-        self._noise_rng = None
+        self._noise_rng = self._sensed_rng = None
         if std > 0.0:
-            self._noise_rng = np.random.default_rng(int(rng.integers(0, 2**31 - 1)))
+            seed = int(rng.integers(0, 2**31 - 1))
+            self._noise_rng = np.random.default_rng(seed)
+            self._sensed_rng = np.random.default_rng([seed, 1])  # the controllers' own stream
         self.conditions["observation_noise"] = self._noise_std
 
     def _start_soc(self, rng: np.random.Generator) -> None:
@@ -373,10 +383,22 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self.previous_action = a
         info = self._info(out.terms, out.reason)
         if out.reason is None:
-            act.plan(self.task, sim.state, self.step_time)
+            act.plan(self.task, self.sensed_state, self.step_time)
         if self.render_mode == "human":
             self.render()
         return self._observation(), out.reward, out.terminated, out.truncated, info
+
+    @property
+    def sensed_state(self) -> Any:
+        """The vehicle's state as a controller's sensors give it this step: the simulator's
+        without observation noise; with it, a copy with the same noise in physical units
+        (:func:`~skidsteer_env.envs.observations.sensed_state`), one draw per step."""
+        if self._sensed_rng is None:
+            return self.sim.state
+        if self._sensed is None or self._sensed[0] is not self.sim.state:
+            state = self.sim.state
+            self._sensed = (state, sensed_state(state, self._sensed_rng, self._noise_std))
+        return self._sensed[1]
 
     @property
     def step_time(self) -> float:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from operator import attrgetter
 from typing import Any, Protocol
 
@@ -114,6 +114,41 @@ SENSED_BLOCKS: tuple[Block, ...] = (
     Block("soc", "battery state of charge (0..1)", (1.0,), "", _soc, (1.0,)),
 )  # fmt: skip
 SENSED_SIZE = sum(b.size for b in SENSED_BLOCKS)  # 27: the entries observation noise applies to
+_SENSED_SCALE = {b.name: np.array(b.scale) for b in SENSED_BLOCKS}
+
+
+def sensed_state(state: Any, noise: np.random.Generator, std: float) -> Any:
+    """A copy of the VehicleState ``state`` as noisy sensors give it to a controller: each
+    quantity a sensed block observes plus Gaussian noise of ``std`` times that block's scale,
+    the observation's noise in physical units (position x and y at the cross-track scale, 5 m
+    per unit; yaw at the heading error's, pi rad; velocity, rates, roll, pitch and wheel speeds at
+    their own). ``rotation`` and the world ``velocity`` follow the noisy attitude and body
+    velocity; the roadarm states are not sensed and stay as they are."""
+    k = {name: std * scale for name, scale in _SENSED_SCALE.items()}
+    position = state.position.copy()
+    position[:2] += noise.normal(0.0, k["cross_track"][0], 2)
+    rpy = state.rpy + noise.normal(0.0, np.append(k["attitude"], k["heading_error"]))
+    velocity_body = state.velocity_body.copy()
+    velocity_body[:2] += noise.normal(0.0, k["velocity"])
+    omega_body = state.omega_body + noise.normal(0.0, np.append(k["attitude_rate"], k["yaw_rate"]))
+    wheel_speed = state.wheel_speed + noise.normal(0.0, k["wheel_speeds"])
+    rotation = rotation_from_rpy(rpy)
+    return replace(
+        state, position=position, rpy=rpy, rotation=rotation, velocity_body=velocity_body,
+        velocity=rotation @ velocity_body, omega_body=omega_body, wheel_speed=wheel_speed,
+        previous_velocity=None,
+    )  # fmt: skip
+
+
+def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
+    """The body-to-world rotation (3, 3) of roll, pitch, yaw (rad), Z-Y-X: Rz(yaw) Ry(pitch)
+    Rx(roll)."""
+    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])  # fmt: skip
 
 
 def extra_block(name: str, n_act: int, action_swap: tuple[int, ...]) -> Block:
