@@ -14,10 +14,13 @@ that by labelling the states the learner itself visits:
   the expert alone), else the learner's deterministic action;
 * every visited state is labelled with the expert's action there (:class:`ExpertLabels`: the
   navigator in the worker, queried once per step, so its integrators follow the states seen;
-  ``expert``: the navigator's settings as a policy name, e.g. ``navigator:slip_limit=0.5``
-  for the navigator with traction control, which keeps out of the soft-soil yaw limit cycle
-  the paper's navigator can fall into, ``skidsteer_env.control.navigator``; or a saved
-  residual policy, whose navigator-plus-correction is then distilled);
+  ``expert``: a classical tracker's policy name, e.g. ``navigator:slip_limit=0.5`` for the
+  navigator with traction control, which keeps out of the soft-soil yaw limit cycle the
+  paper's navigator can fall into (``skidsteer_env.control.navigator``), or ``mpc:tuned``; or a
+  saved residual policy, whose navigator-plus-correction is then distilled). The expert reads
+  the simulator's true state, past any observation noise: a teacher with a privileged view,
+  whose labels the noisy learner cannot copy blindly (Chen et al. 2019, "Learning by
+  Cheating", CoRL);
 * the learner's mean action is fitted to all labels so far (mean squared error, ``epochs`` over
   the aggregate, Adam at ``learning_rate``);
 * with ``mirror``, each labelled state also enters the aggregate as its left-right mirror image
@@ -46,7 +49,7 @@ import gymnasium as gym
 import numpy as np
 from pydantic import Field, StrictBool, field_validator
 
-from agents.policies import NavigatorPolicy, SB3Policy, is_navigator, navigator_config
+from agents.policies import NavigatorPolicy, SB3Policy, is_tracker, tracker_config
 from agents.settings import TrainSection
 from skidsteer_env.config.checked import Number, Whole, number_field, whole_field
 from skidsteer_env.envs.course_following import OBS_SIZE
@@ -54,7 +57,10 @@ from skidsteer_env.envs.options import CourseFollowingConfig
 from skidsteer_env.errors import ConfigError
 
 Mirror = tuple[np.ndarray, np.ndarray, np.ndarray]  # CourseFollowingEnv.mirror_maps()
-EXPERTS = "navigator[:KEY=VALUE,...] or a saved residual model (action_type residual)"
+EXPERTS = (
+    "a classical tracker (navigator, stanley or mpc, [:KEY=VALUE,...|:tuned]) or a saved "
+    "residual model (action_type residual)"
+)
 
 
 def residual_scale(path: str, key: str = "imitation.expert") -> float:
@@ -82,8 +88,8 @@ def check_expert(expert: Any, key: str) -> None:
     settings or a saved residual model."""
     if not isinstance(expert, str):
         raise ConfigError("train.py", key, repr(expert), EXPERTS)
-    if is_navigator(expert):
-        navigator_config(expert)
+    if is_tracker(expert):
+        tracker_config(expert)
     else:
         residual_scale(expert, key)
 
@@ -91,7 +97,7 @@ def check_expert(expert: Any, key: str) -> None:
 def check_expert_for(expert: str, action_type: str, key: str = "imitation.expert") -> None:
     """A ConfigError naming ``key`` when ``expert`` cannot label actions of ``action_type``: a
     residual expert adds its correction to the two side torques, so it needs ``sides``."""
-    if not is_navigator(expert) and action_type != "sides":
+    if not is_tracker(expert) and action_type != "sides":
         raise ConfigError("train.py", key, f"a residual expert for {action_type}",
                           "env.action_type sides")  # fmt: skip
 
@@ -147,12 +153,13 @@ class ExpertLabels(gym.Wrapper):
     def __init__(self, env: gym.Env, expert: str = "navigator") -> None:
         super().__init__(env)
         self.residual: SB3Policy | None = None
-        if is_navigator(expert):
-            self.expert = NavigatorPolicy(env, navigator_config(expert))
+        if is_tracker(expert):
+            self.expert = NavigatorPolicy(env, tracker_config(expert), true_state=True)
         else:
             self.scale = residual_scale(expert)
             check_expert_for(expert, env.unwrapped.config.action_type)
-            self.expert, self.residual = NavigatorPolicy(env), SB3Policy(expert)
+            self.expert = NavigatorPolicy(env, true_state=True)
+            self.residual = SB3Policy(expert)
         self._new_episode = True
         self._obs: np.ndarray | None = None
         self._label: np.ndarray | None = None  # the current state's, once asked for

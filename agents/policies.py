@@ -115,11 +115,16 @@ def tuned_settings(name: str) -> dict[str, Any]:
 
 class NavigatorPolicy:
     """A classical tracker as a policy for one (unwrapped) CourseFollowingEnv: the one whose
-    settings ``config`` is (:data:`TRACKERS`; None: the navigator's defaults, the paper's)."""
+    settings ``config`` is (:data:`TRACKERS`; None: the navigator's defaults, the paper's). It
+    reads the state through the environment's sensors (its observation noise), or with
+    ``true_state`` the simulator's own (an imitation teacher's privileged view)."""
 
-    def __init__(self, env: Any, config: NavigatorConfig | None = None) -> None:
+    def __init__(
+        self, env: Any, config: NavigatorConfig | None = None, true_state: bool = False
+    ) -> None:
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
         self.config = config
+        self.true_state = true_state  # True: a teacher's view, past the sensors' noise
         self._nav: Navigator | None = None
         self._path = None
 
@@ -139,15 +144,16 @@ class NavigatorPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Action for the bound environment's current state as its sensors give it
-        (``sensed_state``: with the environment's observation noise; ``observation`` is not
-        needed)."""
+        (``sensed_state``: with the environment's observation noise), or as it is with
+        ``true_state``; ``observation`` is not needed."""
         if episode_start is not None and np.any(episode_start):
             self._nav = None
         env = self.env
         if getattr(env, "residual", False):  # the environment adds the navigator itself
             return np.zeros(env.action_space.shape, dtype=np.float32), state
         nav = self._navigator()
-        cmd = nav.command(env.sensed_state, env.step_time)  # observation noise reaches it too
+        state = env.sim.state if self.true_state else env.sensed_state
+        cmd = nav.command(state, env.step_time)
         torque = np.asarray(cmd.wheel_torque) / env.sim.cfg.drive.max_wheel_torque
         action = WHEELS.side_values(torque) if env.action_space.shape[0] == 2 else torque
         return np.clip(action, -1.0, 1.0).astype(np.float32), state

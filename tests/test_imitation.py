@@ -73,6 +73,32 @@ def test_an_expert_named_with_settings_drives_with_them():
     assert by_labels == by_navigator and by_labels != by_default
 
 
+def test_a_tracker_expert_labels_its_own_drive_from_the_true_state_under_noise():
+    """``mpc:tuned`` labels drive as the tuned MPC drives; under observation noise the labels
+    are the noise-free MPC's (a teacher past the sensors), while the MPC run as a policy in
+    that environment reads the noisy sensed state and drives otherwise."""
+    from agents.policies import tracker_config
+
+    name = "mpc:tuned"
+    labelled = ExpertLabels(gym.make(ENV_ID, **PURE), name)
+    plain = gym.make(ENV_ID, **PURE)
+    by_labels = _positions(labelled, lambda _: labelled.expert_action())
+    assert len(by_labels) > 10 and by_labels == _driven_by(plain, tracker_config(name))
+    noisy = ExpertLabels(gym.make(ENV_ID, **PURE, observation_noise=0.1), name)
+    assert _positions(noisy, lambda _: noisy.expert_action()) == by_labels
+    sensing = gym.make(ENV_ID, **PURE, observation_noise=0.1)
+    assert _driven_by(sensing, tracker_config(name)) != by_labels
+
+
+def _driven_by(env, config) -> list[tuple[float, ...]]:
+    """The positions of :func:`_positions` with the tracker of ``config`` as the policy."""
+    tracker = NavigatorPolicy(env, config)
+    starts = iter([True] + [False] * 100)
+    return _positions(
+        env, lambda _: tracker.predict(None, episode_start=np.array([next(starts)]))[0]
+    )
+
+
 def test_a_residual_expert_labels_what_the_residual_policy_drives():
     """Labels from the shipped residual policy in a pure environment drive as that policy
     drives its own residual environment, and not as the navigator alone."""
@@ -104,6 +130,7 @@ def test_a_model_that_is_no_residual_policy_is_refused_as_the_expert(tmp_path):
     ({"epoch": 3}, "imitation.epoch"), ([1], "imitation"), ({"mirror": "yes"}, "imitation.mirror"),
     ({"expert": 3}, "imitation.expert"), ({"expert": "navigator:slip_limt=0.5"}, "slip_limt"),
     ({"expert": "navigator:slip_limit=1.5"}, "slip_limit"), ({"expert": "pilot"}, "no model"),
+    ({"expert": "mpc:horizon_steps=0"}, "mpc:horizon_steps=0"),
     ({"expert": "assets/policies/ppo_course_following/model.zip"}, "no model with a config"),
 ])  # fmt: skip
 def test_bad_imitation_settings_are_named(data, fragment):
