@@ -39,7 +39,7 @@ class AnchorConfig(TrainSection):
     KEY: ClassVar[str] = "anchor"
 
     expert: str = Field(
-        "navigator", description="navigator[:KEY=VALUE,...] or a residual model (ExpertLabels)"
+        "navigator", description="a classical tracker or a residual model (ExpertLabels)"
     )
     weight: Number = number_field(
         1.0, 0.0, 100.0, "the cloning step's learning rate over PPO's at the first update",
