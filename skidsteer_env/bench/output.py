@@ -156,8 +156,8 @@ def _conditions_md(table: pd.DataFrame) -> str:
     header = ["policy", "condition set", "n", "success", "composite", "composite - navigator",
               "beats"]  # fmt: skip
     return (
-        "Procedural cases by condition set (observation noise reaches the learned policies "
-        "only: the trackers read the true state):\n\n" + _table(header, rows)
+        "Procedural cases by condition set (observation noise reaches every policy: the "
+        "trackers read a sensed state with the same noise, unfiltered):\n\n" + _table(header, rows)
     )
 
 
