@@ -23,6 +23,7 @@ the loads' PyBullet calls.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -30,8 +31,9 @@ from skidsteer_env.elements.base import ForceElement
 from skidsteer_env.elements.loads import Loads, assemble
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.energy import EnergyLedger, close_step, open_step
-from skidsteer_env.kernel import entry_point, kernel, pack
+from skidsteer_env.kernel import Direct, Packed, entry_point, kernel, pack
 from skidsteer_env.power.kernels import power_step
+from skidsteer_env.query import read_kernel
 from skidsteer_env.vehicle.aero import AeroDrag, drag_kernel
 from skidsteer_env.vehicle.drive import DriveRequest, _speed_pi
 from skidsteer_env.vehicle.drivetrain import Drivetrain, brake_work, brakes_held
@@ -93,6 +95,8 @@ class CoreStep:
         self._left = self._right = 0.0
         self._speed_mode = False
         self._soil = self._call = None
+        self._read: Packed | None = None  # the read's packed arguments of the fused call
+        self._fused = Direct(substep_kernel)
         self._fixed = None  # the packed buffers (_buffers)
         self._factors = (math.nan, math.nan)  # the power system's (alpha, decay) of _args
         self._dt = math.nan  # the step they were asked for (they depend on it alone)
@@ -102,30 +106,59 @@ class CoreStep:
     def run(self, close: bool) -> None:
         """One substep's computation (the loads written, summed and kept for the ledger);
         ``close``: first book the last step's loads with the present velocities."""
-        st, request, drivetrain = self.st, self.request, self.drivetrain
+        args = self._prepare(close)
+        new_capacities = self._call(*args)  # (drivetrain.brake_flags[1])
+        if self._call is core_kernel:
+            self._call = entry_point(core_kernel, args)
+        self._finish(new_capacities)
+
+    def step(self, pose: int, velocity: int, joint_states: int, read: Packed, close: bool,
+             refresh: Callable[[], object]) -> None:  # fmt: skip
+        """The read of a substep (:func:`~skidsteer_env.query.read_kernel`: PyBullet's answers
+        by their addresses, ``read`` its packed arguments) and :meth:`run`'s computation, in
+        one call; ``refresh()`` evaluates the soil weights where the read says they are due
+        (then the computation is a call of its own, after it)."""
+        args = self._prepare(close)
+        if read is not self._read:  # new read arguments, maybe of new types: dispatch again
+            self._read, self._fused = read, Direct(substep_kernel)
+        code = self._fused.call(pose, velocity, joint_states, read, *args)
+        if code < 0:
+            refresh()
+            code = self._call(*args)
+            if self._call is core_kernel:
+                self._call = entry_point(core_kernel, args)
+        self._finish(code)
+
+    def _prepare(self, close: bool) -> tuple:
+        """The kernel's arguments for this substep (the command, power-system factors and soil
+        tables looked at first: new ones make new arguments)."""
+        st, request = self.st, self.request
         if request.command is not request._last:
             self._new_command(st)
-        power = drivetrain.power
         if st.dt != self._dt:  # the power system's factors for this step
             self._dt = st.dt
+            power = self.drivetrain.power
             factors = power.motors._factors(st.dt) if power is not None else (0.0, 0.0)
             if factors != self._factors:
                 self._factors, self._args = factors, None
         if self.tires.soil is not self._soil:  # new soil tables, a new type: dispatch again
             self._soil, self._call = self.tires.soil, core_kernel
+            self._read = None
             self._fixed = pack(self._buffers())
             self._args = None
         if self._args is None:
             self._args = self._arguments(st, *self._factors)
-        args = self._args[close]
-        new_capacities = self._call(*args)  # (drivetrain.brake_flags[1])
-        if self._call is core_kernel:
-            self._call = entry_point(core_kernel, args)
+        return self._args[close]
+
+    def _finish(self, new_capacities: bool) -> None:
+        """What follows the kernel in Python: the power system's clock, the brakes' PyBullet
+        call when their capacities changed, the state's views of the results."""
+        power, st = self.drivetrain.power, self.st
         if power is not None:  # (its reset gives it new buffers)
             power._out = self.power_out
             power.time_s += st.dt
         if new_capacities:  # new capacities for the brakes (a PyBullet call)
-            drivetrain.brakes.push()
+            self.drivetrain.brakes.push()
         if not self._published:
             self._publish(st)
 
@@ -184,6 +217,19 @@ def core_kernel(close, braking, brake, alpha, decay, speed_mode, left, right, fi
     (:meth:`CoreStep._buffers`): one argument to unbox at each call instead of 52. True if
     the friction brakes' capacities changed (``brake_flags[1]``)."""
     return core_chain(close, braking, brake, alpha, decay, speed_mode, left, right, *fixed.values)
+
+
+@kernel
+def substep_kernel(pose, velocity, joint_states, read, close, braking, brake, alpha, decay,
+                   speed_mode, left, right, fixed):  # fmt: skip
+    """:func:`~skidsteer_env.query.read_kernel` (its arguments after PyBullet's answers packed
+    in ``read``), then :func:`core_kernel`: a substep's read and computation in one call. -1
+    where the soil weights are due first (the computation has not run), else 1 if the friction
+    brakes' capacities changed, 0 if not."""
+    if read_kernel(pose, velocity, joint_states, *read.values):
+        return -1
+    return 1 if core_chain(close, braking, brake, alpha, decay, speed_mode, left, right,
+                           *fixed.values) else 0  # fmt: skip
 
 
 @kernel

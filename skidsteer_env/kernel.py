@@ -11,6 +11,11 @@ of the tree once (about 15 s for this package), and a cache can never disagree w
 A kernel called every substep with the same buffers pays numba's unboxing of each argument at
 each call (~45 ns an array); :func:`pack` hands it a tuple of them as one argument instead.
 
+A kernel that reads a few numbers out of PyBullet's answers (tuples of floats, some of them
+nested) would pay numba's unboxing of every float in them, the ones it never reads included:
+:func:`tuple_float` and :func:`tuple_item` read a tuple's items through CPython's own calls
+instead, the tuple given by its address (``id(t)``; the caller holds it while the kernel runs).
+
 The locator is numba's in-tree one (``__pycache__`` beside the source) with that stamp; it
 applies only to files under registered roots (this package, or another one registered with
 :func:`register_kernel_root`, e.g. a user's effect library), so other numba users in the same
@@ -26,10 +31,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from llvmlite import ir
 from numba import njit, types
 from numba.core.caching import CacheImpl, InTreeCacheLocator
 from numba.experimental import structref
-from numba.extending import overload
+from numba.extending import intrinsic, overload
 
 _ROOTS: list[Path] = []
 
@@ -166,3 +172,37 @@ def _new_packed_impl(values):
 def pack(values):
     """The tuple ``values`` as a :class:`Packed` (compiled and cached per tuple type)."""
     return _new_packed(values)
+
+
+def _tuple_getitem(context: Any, builder: Any, address: Any, index: Any) -> tuple[Any, Any]:
+    """CPython's ``PyTuple_GetItem`` of the tuple at ``address`` (a borrowed reference), and
+    numba's Python API object of ``builder``."""
+    pyapi = context.get_python_api(builder)
+    tup = builder.inttoptr(address, pyapi.pyobj)
+    fnty = ir.FunctionType(pyapi.pyobj, [pyapi.pyobj, pyapi.py_ssize_t])
+    getitem = pyapi._get_function(fnty, name="PyTuple_GetItem")
+    return builder.call(getitem, [tup, index]), pyapi
+
+
+@intrinsic
+def tuple_float(typingctx, address, index):
+    """Item ``index`` of the tuple at ``address`` (``id(t)``, an int) as a float (CPython's
+    ``PyFloat_AsDouble``): what unboxing it would give, without unboxing the rest of it."""
+
+    def codegen(context, builder, signature, args):
+        item, pyapi = _tuple_getitem(context, builder, *args)
+        return pyapi.float_as_double(item)
+
+    return types.float64(types.intp, types.intp), codegen
+
+
+@intrinsic
+def tuple_item(typingctx, address, index):
+    """The address of item ``index`` of the tuple at ``address`` (for :func:`tuple_float` of a
+    nested tuple; the outer tuple holds it)."""
+
+    def codegen(context, builder, signature, args):
+        item, _ = _tuple_getitem(context, builder, *args)
+        return builder.ptrtoint(item, context.get_value_type(types.intp))
+
+    return types.intp(types.intp, types.intp), codegen

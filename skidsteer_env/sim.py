@@ -37,7 +37,7 @@ from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, op
 from skidsteer_env.errors import SkidSteerError
 from skidsteer_env.kernel import Direct
 from skidsteer_env.power.system import PowerSystem
-from skidsteer_env.query import read_ground_kernel
+from skidsteer_env.query import read_arguments
 from skidsteer_env.sim_signals import SignalRecording
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import GroundModel, as_terrain
@@ -322,6 +322,7 @@ class Simulator(SignalRecording, HoldsWorld):
         """The ground model of the present terrain at soil ``strength``, with the friction
         scale, attached to the substep's records."""
         self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
+        self._read_args = None  # the fused read holds the ground model's arrays
         if self.friction_scale != 1.0:
             self.ground_model.scale_friction(self.friction_scale)
         self._attach_ground()
@@ -334,12 +335,17 @@ class Simulator(SignalRecording, HoldsWorld):
         self._ground_call = None if found is None else Direct(found[0])
         self._ground_args = () if found is None else found[1]
         self._envelope = envelope_for(self.cfg.tire, self.surface)
-        # the full query in one compiled call (skidsteer_env.query) on a height map when no
-        # envelope comes between its ground and the soil weights (on a plane, answered once,
-        # the separate calls cost less: fewer arguments to unbox, a uniform soil's test in Python)
-        self._read_ground = Direct(read_ground_kernel)
+        # the full query and the core elements' chain in one compiled call (CoreStep.step) where
+        # no Python comes between PyBullet's answers and the soil weights' test: no envelope, and
+        # the ground a height map or a plane answered once (_ground_known)
         self._grid = found[1] if found is not None and found[0] is height_normal_kernel else None
-        self._fused = self._envelope is None and self._grid is not None
+        self._read_args = None  # read_arguments(), made when first needed
+        self._set_fused()
+
+    def _set_fused(self) -> None:
+        """Whether a substep takes the fused call (:meth:`_fused_substep`)."""
+        known = self._grid is not None or (self._ground_call is None and self._ground_known)
+        self._fused = self._core is not None and self._envelope is None and known
 
     def _attach_ground(self) -> None:
         """Point the tires at the ground model's soil tables and the ground model at the
@@ -392,7 +398,7 @@ class Simulator(SignalRecording, HoldsWorld):
         self.substeps = 0
         self._new_recording()
         self._yaw_last = (0.0, 0.0)
-        self._lin = self._prev_lin = None
+        self._velocity = self._prev_velocity = None  # getBaseVelocity's (lin, ang)
         self._query(GEOMETRY)
         self.reset_energy()
         return self.state
@@ -468,33 +474,13 @@ class Simulator(SignalRecording, HoldsWorld):
     def _query(self, ground: int = NO_GROUND) -> None:
         """One batched PyBullet read of everything a substep needs (the hot path), and the
         ground under the wheels (``GEOMETRY``: height and normal; ``FULL``: also the soils)."""
-        # (positional client ids: PyBullet parses keywords at ~0.5 us a call)
-        body, cid, st = self.body.body, self.client, self.st
-        com, quat = pb.getBasePositionAndOrientation(body, cid)
-        self._prev_lin = self._lin
-        self._lin, ang = pb.getBaseVelocity(body, cid)
-        joints = pb.getJointStates(body, self._joints, cid)
-        # PyBullet keeps each link's world transform from before the last step until forward
-        # kinematics runs; applyExternalForce maps world points and forces through it, so a
-        # stale transform (a wheel spun by w dt since) puts every tire force in the wrong place.
-        # One link's query with computeForwardKinematics=1 refreshes the whole body.
-        pb.getLinkState(body, self._wheels[0], 0, 1, cid)  # computeForwardKinematics=1
-        if ground == FULL and self._fused:
-            ground_model = self.ground_model
-            if self._read_ground.call(com, quat, self._lin, ang, tuple(joints), st.chassis,
-                                      st.joints, self._chain, st.wheels, self._grid,
-                                      st.centre_x, st.centre_y, st.ground_height,
-                                      st.ground_normal, ground_model.gate,
-                                      ground_model.at):  # fmt: skip
-                ground_model.update(st.centre_x, st.centre_y)
-            self._follow(com)
-            self._state = None
-            return
+        st = self.st
+        pose, velocity, joints = self._pybullet_read()
         # PyBullet's tuples into the records, and the wheel centres and velocities from the
         # chain's kinematics (what getLinkStates with computeForwardKinematics=1 returns, for a
         # fraction of its cost), in one compiled call
-        self._read.call(com, quat, self._lin, ang, tuple(joints), st.chassis, st.joints,
-                        self._chain, st.wheels)  # fmt: skip
+        self._read.call(id(pose), id(velocity), id(joints), st.chassis, st.joints, self._chain,
+                        st.wheels)  # fmt: skip
         if ground:
             x, y = st.centre_x, st.centre_y
             if self._ground_call is not None:
@@ -503,12 +489,33 @@ class Simulator(SignalRecording, HoldsWorld):
             elif not self._ground_known:
                 self.surface.fill_height_and_normal(x, y, st.ground_height, st.ground_normal)
                 self._ground_known = self.surface.uniform  # a flat plane answers once
+                self._set_fused()
             if self._envelope is not None:  # tire.contact: envelope
                 self._envelope.apply(st.wheels, st.ground)
             if ground == FULL:
                 self.ground_model.update(x, y)
-                self._follow(com)
+                self._follow(pose[0])
         self._state = None
+
+    def _pybullet_read(self) -> tuple[tuple, tuple, tuple]:
+        """PyBullet's answers of a substep's read: (com, quat), (lin, ang) and the joint states
+        (kept: the state's velocities are built from them)."""
+        # (positional client ids: PyBullet parses keywords at ~0.5 us a call)
+        body, cid = self.body.body, self.client
+        pose = pb.getBasePositionAndOrientation(body, cid)
+        self._prev_velocity = self._velocity
+        self._velocity = velocity = pb.getBaseVelocity(body, cid)
+        joints = pb.getJointStates(body, self._joints, cid)
+        # PyBullet keeps each link's world transform from before the last step until forward
+        # kinematics runs; applyExternalForce maps world points and forces through it, so a
+        # stale transform (a wheel spun by w dt since) puts every tire force in the wrong place.
+        # One link's query with computeForwardKinematics=1 refreshes the whole body.
+        pb.getLinkState(body, self._wheels[0], 0, 1, cid)  # computeForwardKinematics=1
+        return pose, velocity, joints
+
+    def _refresh_soils(self) -> None:
+        """The ground model's soil weights at the wheels (the fused read found them due)."""
+        self.ground_model.update(self.st.centre_x, self.st.centre_y)
 
     def _follow(self, com: tuple[float, float, float]) -> None:
         """Keep the PyBullet ground under the chassis CG ``com`` (:meth:`Terrain.follow`, with
@@ -547,8 +554,8 @@ class Simulator(SignalRecording, HoldsWorld):
         st = self.st
         rot = st.rot.copy()
         rt = rot.T
-        vel = np.array(self._lin)
-        prev = None if self._prev_lin is None else np.array(self._prev_lin)
+        vel = np.array(self._velocity[0])
+        prev = None if self._prev_velocity is None else np.array(self._prev_velocity[0])
         return VehicleState(
             time=self.time,
             position=st.com.copy() - rot @ self.body.cg,
@@ -577,12 +584,22 @@ class Simulator(SignalRecording, HoldsWorld):
     def _substep(self) -> None:
         if self.recording:
             self.command_log.note(self.time, self.command)
-        self._query(FULL)
         st, core = self.st, self._core
-        if core is not None:  # (its kernel books the drivetrain's after_step)
+        if self._fused:  # the read and the core chain in one call (its kernel books the
+            if self._read_args is None:  # drivetrain's after_step)
+                self._read_args = read_arguments(st, self._chain, self._grid, self.ground_model)
+            pose, velocity, joints = self._pybullet_read()
+            core.step(id(pose), id(velocity), id(joints), self._read_args, self.ledger.open,
+                      self._refresh_soils)  # fmt: skip
+            self._follow(pose[0])
+            self._state = None
+            self.loads.push()
+        elif core is not None:
+            self._query(FULL)
             core.run(self.ledger.open)
             self.loads.push()
         else:
+            self._query(FULL)
             self._close_step()
             for element in self.elements:
                 element.compute(st)

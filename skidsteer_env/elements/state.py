@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from skidsteer_env.kernel import kernel
+from skidsteer_env.kernel import kernel, tuple_float, tuple_item
 from skidsteer_env.wheels import WHEELS
 
 F8 = np.float64
@@ -92,20 +92,24 @@ class SubstepState:
 
 
 @kernel
-def fill_records(com, quat, lin, ang, joint_states, chassis, joints):
+def fill_records(pose, velocity, joint_states, chassis, joints):
     """The chassis record's ``com``, ``quat``, ``lin`` and ``ang`` and each joint's position,
-    velocity and applied torque, from PyBullet's answers as they come: the tuples of
-    ``getBasePositionAndOrientation`` and ``getBaseVelocity``, and ``getJointStates``'s rows
-    (position, velocity, reaction forces, applied torque) as a tuple."""
+    velocity and applied torque, from PyBullet's answers as they come, each given by its
+    address (``id``): the tuples of ``getBasePositionAndOrientation`` ((com, quat)) and
+    ``getBaseVelocity`` ((lin, ang)), and ``getJointStates``'s rows (position, velocity,
+    reaction forces, applied torque). Only the numbers kept are read
+    (:func:`~skidsteer_env.kernel.tuple_float`)."""
     c = chassis[0]
+    com, quat = tuple_item(pose, 0), tuple_item(pose, 1)
+    lin, ang = tuple_item(velocity, 0), tuple_item(velocity, 1)
     for k in range(3):
-        c.com[k] = com[k]
-        c.lin[k] = lin[k]
-        c.ang[k] = ang[k]
+        c.com[k] = tuple_float(com, k)
+        c.lin[k] = tuple_float(lin, k)
+        c.ang[k] = tuple_float(ang, k)
     for k in range(4):
-        c.quat[k] = quat[k]
-    for j in range(len(joint_states)):
-        row, record = joint_states[j], joints[j]
-        record.position = row[0]
-        record.velocity = row[1]
-        record.applied_torque = row[3]
+        c.quat[k] = tuple_float(quat, k)
+    for j in range(joints.shape[0]):
+        row, record = tuple_item(joint_states, j), joints[j]
+        record.position = tuple_float(row, 0)
+        record.velocity = tuple_float(row, 1)
+        record.applied_torque = tuple_float(row, 3)

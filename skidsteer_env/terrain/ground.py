@@ -147,12 +147,13 @@ class GroundModel:
         reach = max(REFRESH_DISTANCE_M, self._clearance)
         if self._at is not None and self._pure and _max_move(x, y, self._at) < reach:
             return False
-        self._at = np.column_stack((x, y))
+        self.at[:, 0] = x  # (in place: the compiled read holds the array)
+        self.at[:, 1] = y
+        self._at = self.at
         soil_map = self.terrain.soil_map
         w = soil_map.soil_weights(x, y)  # (n, soils)
         self._pure = bool(np.all(np.max(w, axis=1) > 1.0 - 1e-9))
         self._clearance = soil_map.clearance(x, y) if self._pure else 0.0
-        self.at = self._at
         self.gate[0] = KEEP if self.uniform else SKIP_WITHIN if self._pure else EVALUATE
         self.gate[1] = max(REFRESH_DISTANCE_M, self._clearance)
         soft_w = w * self.deformable

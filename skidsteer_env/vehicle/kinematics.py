@@ -112,10 +112,10 @@ def wheel_kinematics(chassis, joints, chain, wheels):
 
 
 @kernel
-def query_kernel(com, quat, lin, ang, joint_states, chassis, joints, chain, wheels):
-    """:func:`~skidsteer_env.elements.state.fill_records` from PyBullet's answers, then
-    :func:`wheel_kinematics`: the simulator's read of a substep in one call."""
-    fill_records(com, quat, lin, ang, joint_states, chassis, joints)
+def query_kernel(pose, velocity, joint_states, chassis, joints, chain, wheels):
+    """:func:`~skidsteer_env.elements.state.fill_records` from PyBullet's answers (by their
+    addresses), then :func:`wheel_kinematics`: the simulator's read of a substep in one call."""
+    fill_records(pose, velocity, joint_states, chassis, joints)
     wheel_kinematics(chassis, joints, chain, wheels)
 
 
