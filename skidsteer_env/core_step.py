@@ -23,7 +23,6 @@ the loads' PyBullet calls.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
@@ -112,22 +111,20 @@ class CoreStep:
             self._call = entry_point(core_kernel, args)
         self._finish(new_capacities)
 
-    def step(self, pose: int, velocity: int, joint_states: int, read: Packed, close: bool,
-             refresh: Callable[[], object]) -> None:  # fmt: skip
+    def step(self, pose: int, velocity: int, joint_states: int, read: Packed,
+             close: bool) -> bool:  # fmt: skip
         """The read of a substep (:func:`~skidsteer_env.query.read_kernel`: PyBullet's answers
         by their addresses, ``read`` its packed arguments) and :meth:`run`'s computation, in
-        one call; ``refresh()`` evaluates the soil weights where the read says they are due
-        (then the computation is a call of its own, after it)."""
+        one call. True where the read found the soil weights due: the computation has not run,
+        and :meth:`run` runs it once they are evaluated."""
         args = self._prepare(close)
         if read is not self._read:  # new read arguments, maybe of new types: dispatch again
             self._read, self._fused = read, Direct(substep_kernel)
         code = self._fused.call(pose, velocity, joint_states, read, *args)
         if code < 0:
-            refresh()
-            code = self._call(*args)
-            if self._call is core_kernel:
-                self._call = entry_point(core_kernel, args)
+            return True
         self._finish(code)
+        return False
 
     def _prepare(self, close: bool) -> tuple:
         """The kernel's arguments for this substep (the command, power-system factors and soil

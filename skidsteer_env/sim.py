@@ -513,10 +513,6 @@ class Simulator(SignalRecording, HoldsWorld):
         pb.getLinkState(body, self._wheels[0], 0, 1, cid)  # computeForwardKinematics=1
         return pose, velocity, joints
 
-    def _refresh_soils(self) -> None:
-        """The ground model's soil weights at the wheels (the fused read found them due)."""
-        self.ground_model.update(self.st.centre_x, self.st.centre_y)
-
     def _follow(self, com: tuple[float, float, float]) -> None:
         """Keep the PyBullet ground under the chassis CG ``com`` (:meth:`Terrain.follow`, with
         the tile's own no-move test first: most substeps it stays)."""
@@ -589,8 +585,10 @@ class Simulator(SignalRecording, HoldsWorld):
             if self._read_args is None:  # drivetrain's after_step)
                 self._read_args = read_arguments(st, self._chain, self._grid, self.ground_model)
             pose, velocity, joints = self._pybullet_read()
-            core.step(id(pose), id(velocity), id(joints), self._read_args, self.ledger.open,
-                      self._refresh_soils)  # fmt: skip
+            close = self.ledger.open
+            if core.step(id(pose), id(velocity), id(joints), self._read_args, close):
+                self.ground_model.update(st.centre_x, st.centre_y)  # the soil weights are due
+                core.run(close)
             self._follow(pose[0])
             self._state = None
             self.loads.push()

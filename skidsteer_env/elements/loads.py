@@ -154,10 +154,12 @@ class Loads:
             repeat(cid),
         ):
             pass  # fmt: skip
-        totals, couples = self.parent_total.tolist(), self.parent_couple.tolist()
-        for link, total, couple in zip(self.parent_links, totals, couples, strict=True):
-            if total != 0.0:
-                pb.applyExternalTorque(body, link, couple, world, cid)
+        totals = self.parent_total.tolist()
+        if any(totals):  # (none on hard ground: no wheel couples)
+            couples = self.parent_couple.tolist()
+            for link, total, couple in zip(self.parent_links, totals, couples, strict=True):
+                if total != 0.0:
+                    pb.applyExternalTorque(body, link, couple, world, cid)
         torques = self.joint_total.tolist()
         pb.setJointMotorControlArray(body, self.joint_ids, pb.TORQUE_CONTROL, torques, torques,
                                      torques, torques, torques, cid)  # fmt: skip
