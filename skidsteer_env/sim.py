@@ -35,7 +35,7 @@ from skidsteer_env.elements.loads import Loads
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, open_step
 from skidsteer_env.errors import SkidSteerError
-from skidsteer_env.kernel import Direct
+from skidsteer_env.kernel import Direct, kernel, tuple_float, tuple_item
 from skidsteer_env.power.system import PowerSystem
 from skidsteer_env.query import read_arguments
 from skidsteer_env.sim_signals import SignalRecording
@@ -88,6 +88,45 @@ class VehicleState:
         if self.previous_velocity is None:
             return np.zeros(3)
         return self.rotation.T @ ((self.velocity - self.previous_velocity) / self.time_step)
+
+
+_N_WHEELS = WHEELS.count
+STATE_SIZE = 24 + 3 * _N_WHEELS  # the numbers of a VehicleState's arrays (state_kernel's)
+
+
+@kernel
+def state_kernel(chassis, joints, velocity, previous, euler, out):
+    """A :class:`VehicleState`'s arrays into ``out`` (:data:`STATE_SIZE`): the rotation (9,
+    row by row), roll, pitch and yaw, the CG velocity and the angular velocity in the body
+    frame (R^T v, R^T w: each row of R^T times the vector, summed in order, as numpy's product
+    of a transposed matrix sums them), the roadarm angles and rates and the wheel speeds (the
+    joint record's first 12 rows), the CG velocity and the one of a substep earlier in the
+    world frame (PyBullet's ``getBaseVelocity`` answers and ``getEulerFromQuaternion``'s,
+    given by their addresses; ``previous`` 0: none)."""
+    c = chassis[0]
+    rot, ang = c.rot, c.ang
+    lin = tuple_item(velocity, 0)
+    v0, v1, v2 = tuple_float(lin, 0), tuple_float(lin, 1), tuple_float(lin, 2)
+    for i in range(3):
+        for j in range(3):
+            out[3 * i + j] = rot[i, j]
+        out[9 + i] = tuple_float(euler, i)
+        out[12 + i] = rot[0, i] * v0 + rot[1, i] * v1 + rot[2, i] * v2
+        out[15 + i] = rot[0, i] * ang[0] + rot[1, i] * ang[1] + rot[2, i] * ang[2]
+    n = _N_WHEELS  # the joint record's arm rows, then its spin rows
+    for i in range(n):
+        out[18 + i] = joints[i].position
+        out[18 + n + i] = joints[i].velocity
+        out[18 + 2 * n + i] = joints[n + i].velocity
+    v = 18 + 3 * n
+    out[v], out[v + 1], out[v + 2] = v0, v1, v2
+    if previous != 0:
+        prev = tuple_item(previous, 0)
+        for k in range(3):
+            out[v + 3 + k] = tuple_float(prev, k)
+
+
+_STATE = Direct(state_kernel)  # (its arguments' types are the same for every simulator)
 
 
 class Simulator(SignalRecording, HoldsWorld):
@@ -502,7 +541,7 @@ class Simulator(SignalRecording, HoldsWorld):
         (kept: the state's velocities are built from them)."""
         # (positional client ids: PyBullet parses keywords at ~0.5 us a call)
         body, cid = self.body.body, self.client
-        pose = pb.getBasePositionAndOrientation(body, cid)
+        self._pose = pose = pb.getBasePositionAndOrientation(body, cid)
         self._prev_velocity = self._velocity
         self._velocity = velocity = pb.getBaseVelocity(body, cid)
         joints = pb.getJointStates(body, self._joints, cid)
@@ -547,23 +586,24 @@ class Simulator(SignalRecording, HoldsWorld):
         return self.tires.view
 
     def _make_state(self) -> VehicleState:
-        st = self.st
-        rot = st.rot.copy()
-        rt = rot.T
-        vel = np.array(self._velocity[0])
-        prev = None if self._prev_velocity is None else np.array(self._prev_velocity[0])
+        st, buf = self.st, np.empty(STATE_SIZE)
+        prev = self._prev_velocity
+        euler = pb.getEulerFromQuaternion(self._pose[1])  # (the quaternion's floats, as read)
+        _STATE.call(st.chassis, st.joints, id(self._velocity), 0 if prev is None else id(prev),
+                    id(euler), buf)  # fmt: skip
+        rot = buf[:9].reshape(3, 3)
         return VehicleState(
             time=self.time,
-            position=st.com.copy() - rot @ self.body.cg,
+            position=st.com - rot @ self.body.cg,
             rotation=rot,
-            rpy=np.array(pb.getEulerFromQuaternion(st.quat.tolist())),
-            velocity_body=rt @ vel,
-            omega_body=rt @ st.ang,
-            arm_angle=st.arm_angle.copy(),
-            arm_rate=st.arm_rate.copy(),
-            wheel_speed=st.spin_rate.copy(),
-            velocity=vel,
-            previous_velocity=prev,
+            rpy=buf[9:12],
+            velocity_body=buf[12:15],
+            omega_body=buf[15:18],
+            arm_angle=buf[18:24],
+            arm_rate=buf[24:30],
+            wheel_speed=buf[30:36],
+            velocity=buf[36:39],
+            previous_velocity=None if prev is None else buf[39:42],
             time_step=self.dt,
         )
 
