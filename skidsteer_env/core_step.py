@@ -117,10 +117,13 @@ class CoreStep:
         by their addresses, ``read`` its packed arguments) and :meth:`run`'s computation, in
         one call. True where the read found the soil weights due: the computation has not run,
         and :meth:`run` runs it once they are evaluated."""
-        args = self._prepare(close)
-        if read is not self._read:  # new read arguments, maybe of new types: dispatch again
-            self._read, self._fused = read, Direct(substep_kernel)
-        code = self._fused.call(pose, velocity, joint_states, read, *args)
+        st, request = self.st, self.request
+        if (request.command is not request._last or st.dt != self._dt
+                or self.tires.soil is not self._soil or read is not self._read):  # fmt: skip
+            self._prepare(close)  # something new: new arguments
+            if read is not self._read:  # new read arguments, maybe of new types: dispatch again
+                self._read, self._fused = read, Direct(substep_kernel)
+        code = self._fused.call(pose, velocity, joint_states, read, *self._args[close])
         if code < 0:
             return True
         self._finish(code)

@@ -447,8 +447,11 @@ class Simulator(SignalRecording, HoldsWorld):
         """Advance ``n`` substeps holding ``command`` (default: the last command)."""
         if command is not None:
             self.command = command
-        for _ in range(n):
-            self._substep()
+        if self._fused and not self.recording:
+            self._fused_substeps(n)
+        else:
+            for _ in range(n):
+                self._substep()
         return self.state
 
     def advance(self) -> None:
@@ -465,6 +468,11 @@ class Simulator(SignalRecording, HoldsWorld):
         """Run for ``duration`` s; ``controller`` is a fixed command or a function of the
         simulator called every ``control_every`` substeps; ``stop`` ends the run early."""
         steps = int(round(duration / self.dt))
+        if stop is None and not callable(controller) and self._fused and not self.recording:
+            if isinstance(controller, DriveCommand):  # (nothing can change it in between)
+                self.command = controller
+            self._fused_substeps(steps)
+            return self.state
         for i in range(steps):
             if callable(controller) and i % control_every == 0:
                 self.command = controller(self)
@@ -620,24 +628,59 @@ class Simulator(SignalRecording, HoldsWorld):
     def _substep(self) -> None:
         if self.recording:
             self.command_log.note(self.time, self.command)
-        st, core = self.st, self._core
-        if self._fused:  # the read and the core chain in one call (its kernel books the
-            if self._read_args is None:  # drivetrain's after_step)
-                self._read_args = read_arguments(st, self._chain, self._grid, self.ground_model)
-            pose, velocity, joints = self._pybullet_read()
-            close = self.ledger.open
-            if core.step(id(pose), id(velocity), id(joints), self._read_args, close):
+        if self._fused:
+            self._fused_substeps(1)
+        else:
+            self._element_substep()
+        if self.recording and self._log_rate_rows and self.substeps % self.log_every == 0:
+            self._query()
+            self._record()
+
+    def _fused_substeps(self, n: int) -> None:
+        """``n`` substeps of the fused path: PyBullet's reads, the read and the core chain in
+        one call (:meth:`CoreStep.step`; its kernel books the drivetrain's after_step), the
+        loads, the step; with nothing between the substeps (no recording, no callback), what
+        every substep reads is looked up once."""
+        body, cid, joint_ids, wheel = self.body.body, self.client, self._joints, self._wheels[0]
+        st, core, loads, ledger, dt, tile = (self.st, self._core, self.loads, self.ledger,
+                                             self.dt, self._tile)  # fmt: skip
+        if self._read_args is None:
+            self._read_args = read_arguments(st, self._chain, self._grid, self.ground_model)
+        read, self._state = self._read_args, None
+        base_pose, base_velocity, joint_states, link_state, step_simulation = (
+            pb.getBasePositionAndOrientation, pb.getBaseVelocity, pb.getJointStates,
+            pb.getLinkState, pb.stepSimulation,
+        )  # fmt: skip
+        for _ in range(n):
+            # (the reads of _pybullet_read, and the state's velocities kept as it keeps them)
+            self._pose = pose = base_pose(body, cid)
+            self._prev_velocity = self._velocity
+            self._velocity = velocity = base_velocity(body, cid)
+            joints = joint_states(body, joint_ids, cid)
+            link_state(body, wheel, 0, 1, cid)  # computeForwardKinematics=1
+            close = ledger.open
+            if core.step(id(pose), id(velocity), id(joints), read, close):
                 self.ground_model.update(st.centre_x, st.centre_y)  # the soil weights are due
                 core.run(close)
-            self._follow(pose[0])
-            self._state = None
-            self.loads.push()
-        elif core is not None:
-            self._query(FULL)
+            if tile is not None:
+                self._follow(pose[0])
+            loads.push()
+            ledger.open = True
+            step_simulation(cid)
+            self._stepped = True
+            self.time += dt
+            st.time = self.time
+            self.substeps += 1
+
+    def _element_substep(self) -> None:
+        """A substep where Python comes between PyBullet's answers and the force elements (an
+        envelope, a ground not yet answered, an element outside the core)."""
+        st, core = self.st, self._core
+        self._query(FULL)
+        if core is not None:
             core.run(self.ledger.open)
             self.loads.push()
         else:
-            self._query(FULL)
             self._close_step()
             for element in self.elements:
                 element.compute(st)
@@ -649,9 +692,6 @@ class Simulator(SignalRecording, HoldsWorld):
         self.time += self.dt
         st.time = self.time
         self.substeps += 1
-        if self.recording and self._log_rate_rows and self.substeps % self.log_every == 0:
-            self._query()
-            self._record()
 
 
 def _ledger_difference(now: dict, then: dict | None) -> dict:
