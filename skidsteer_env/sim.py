@@ -651,6 +651,7 @@ class Simulator(SignalRecording, HoldsWorld):
             pb.getBasePositionAndOrientation, pb.getBaseVelocity, pb.getJointStates,
             pb.getLinkState, pb.stepSimulation,
         )  # fmt: skip
+        step, push = core.step, loads.push
         for _ in range(n):
             # (the reads of _pybullet_read, and the state's velocities kept as it keeps them)
             self._pose = pose = base_pose(body, cid)
@@ -659,12 +660,12 @@ class Simulator(SignalRecording, HoldsWorld):
             joints = joint_states(body, joint_ids, cid)
             link_state(body, wheel, 0, 1, cid)  # computeForwardKinematics=1
             close = ledger.open
-            if core.step(id(pose), id(velocity), id(joints), read, close):
+            if step(id(pose), id(velocity), id(joints), read, close):
                 self.ground_model.update(st.centre_x, st.centre_y)  # the soil weights are due
                 core.run(close)
             if tile is not None:
                 self._follow(pose[0])
-            loads.push()
+            push()
             ledger.open = True
             step_simulation(cid)
             self._stepped = True

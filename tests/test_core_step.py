@@ -63,3 +63,45 @@ def test_a_new_soil_under_the_wheels_reaches_the_fused_kernel():
         sim.reset()
         sim.run(0.5, DriveCommand.speeds(2.0, 2.0))
         assert float(np.min(sim.tire_out.sinkage)) > 1e-3
+
+
+def test_the_read_by_address_keeps_pybullets_numbers():
+    """The compiled read takes PyBullet's answers by address: the state records hold exactly
+    the numbers PyBullet returned (position, velocity and applied torque of every joint, the
+    base's pose and velocity), none taken from the wrong item of a row."""
+    import pybullet as pb
+
+    with Simulator("prototype") as sim:
+        sim.reset(speed=3.0)
+        sim.run(0.3, DriveCommand(brake_torque=3000.0))  # the friction brakes on
+        body, cid = sim.body.body, sim.client
+        pose, velocity = pb.getBasePositionAndOrientation(body, cid), pb.getBaseVelocity(body, cid)
+        rows = pb.getJointStates(body, sim._joints, cid)
+        sim._query()
+        st = sim.st
+        assert st.joints["position"].tolist() == [r[0] for r in rows]
+        assert st.joints["velocity"].tolist() == [r[1] for r in rows]
+        assert st.joints["applied_torque"].tolist() == [r[3] for r in rows]
+        assert any(r[3] != 0.0 for r in rows)  # (the brakes hold: a torque to read)
+        assert (st.com.tolist(), st.quat.tolist()) == (list(pose[0]), list(pose[1]))
+        assert (st.lin.tolist(), st.ang.tolist()) == (list(velocity[0]), list(velocity[1]))
+
+
+@pytest.mark.parametrize("terrain", [None, "sand"])
+def test_the_fused_substeps_are_the_read_then_the_core_step(terrain):
+    """The substeps run in one loop with the read and the core chain in one call are, bit for
+    bit, substeps whose read and core chain are separate calls (the simulator's path where
+    Python comes between them)."""
+    command = DriveCommand.speeds(9.0, 6.0)
+    runs = []
+    for fused in (True, False):
+        with Simulator("prototype", terrain=terrain) as sim:
+            sim.reset(speed=2.0)
+            sim._fused = fused
+            state = sim.step(command, 250)
+            runs.append((state, sim.tire_out.fz.copy(), sim.energy()))
+    (a, fz_a, energy_a), (b, fz_b, energy_b) = runs
+    for name in ("position", "rotation", "velocity_body", "omega_body", "wheel_speed"):
+        assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), name
+    assert fz_a.tobytes() == fz_b.tobytes()
+    assert energy_a == energy_b

@@ -94,6 +94,9 @@ class Loads:
             dtype=np.int64,
         )
         self._force_links: list[int] = []
+        # the force calls' unchanging arguments, made once (endless: a call takes what it needs)
+        self._bodies, self._worlds = repeat(body), repeat(pb.WORLD_FRAME)
+        self._clients = repeat(client)
         # each point force's (force, point) in one buffer, filled by assemble
         self.pairs = np.zeros((MAX_POINT_FORCES, 2, 3))
         self._forces, self._points = self.pairs[:0, 0], self.pairs[:0, 1]
@@ -146,12 +149,12 @@ class Loads:
         body, cid, world = self.body, self.client, pb.WORLD_FRAME
         for _ in map(
             pb.applyExternalForce,
-            repeat(body),
+            self._bodies,
             self._force_links,
             self._forces.tolist(),
             self._points.tolist(),
-            repeat(world),
-            repeat(cid),
+            self._worlds,
+            self._clients,
         ):
             pass  # fmt: skip
         totals = self.parent_total.tolist()
