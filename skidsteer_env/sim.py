@@ -469,7 +469,8 @@ class Simulator(SignalRecording, HoldsWorld):
         simulator called every ``control_every`` substeps; ``stop`` ends the run early."""
         steps = int(round(duration / self.dt))
         if stop is None and not callable(controller) and self._fused and not self.recording:
-            if isinstance(controller, DriveCommand):  # (nothing can change it in between)
+            # nothing between the substeps can change the command: it is set once
+            if isinstance(controller, DriveCommand) and steps > 0:
                 self.command = controller
             self._fused_substeps(steps)
             return self.state
@@ -641,6 +642,8 @@ class Simulator(SignalRecording, HoldsWorld):
         one call (:meth:`CoreStep.step`; its kernel books the drivetrain's after_step), the
         loads, the step; with nothing between the substeps (no recording, no callback), what
         every substep reads is looked up once."""
+        if n <= 0:
+            return
         body, cid, joint_ids, wheel = self.body.body, self.client, self._joints, self._wheels[0]
         st, core, loads, ledger, dt, tile = (self.st, self._core, self.loads, self.ledger,
                                              self.dt, self._tile)  # fmt: skip
