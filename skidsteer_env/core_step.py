@@ -17,7 +17,11 @@ so a run is bit for bit the run of the element loop (``tests/test_reference_runs
 element loop stays the path of every vehicle with an effect that computes). What stays in
 Python is what talks to PyBullet or to Python objects: the command (read only when it changes),
 the friction brakes' motor settings (:meth:`FrictionBrakes.push`, only when they change), and
-the loads' PyBullet calls.
+the loads' PyBullet calls (their lists written by the assembly).
+
+Where no Python comes between PyBullet's answers and the chain (:meth:`CoreStep.step`), the
+substep's read (:func:`~skidsteer_env.query.read_kernel`) runs in the same call first
+(:func:`substep_kernel`): one compiled call per substep.
 """
 
 from __future__ import annotations
@@ -188,7 +192,7 @@ class CoreStep:
             self.aero is not None, self.aero_k, self.aero_offset, self.aero_force,
             self.aero_point,
             loads.arm_joint, loads.spin_joint, loads.couple_parent, loads.parent_wheel,
-            loads.joint_total, loads.parent_total, loads.parent_couple, loads.pairs,
+            loads.joint_total, loads.parent_total, loads.parent_couple, loads.pairs, loads.lists,
         )  # fmt: skip
 
     def _arguments(self, st: SubstepState, alpha: float, decay: float) -> tuple[tuple, tuple]:
@@ -243,7 +247,7 @@ def core_chain(
     capacity, brake_applied, spin_start, brake_flags, brake_row,
     has_aero, aero_k, aero_offset, aero_force, aero_point,
     arm_joint, spin_joint, couple_parent, parent_wheel, joint_total, parent_total, parent_couple,
-    pairs,
+    pairs, lists,
 ):  # fmt: skip
     """The core chain of one substep (module docstring), in the element loop's order; the
     torques asked of the power system go to the buffer ``wanted`` (6,), N m at the wheels.
@@ -279,7 +283,7 @@ def core_chain(
     if has_aero:
         drag_kernel(chassis, aero_k, aero_offset, aero_force, aero_point)
     assemble(loads, arm_joint, spin_joint, couple_parent, parent_wheel, wheels, joint_total,
-             parent_total, parent_couple, pairs)  # fmt: skip
+             parent_total, parent_couple, pairs, lists)  # fmt: skip
     open_step(ledger, loads, joints, wheels, chassis)
     return brake_flags[1]
 

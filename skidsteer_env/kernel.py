@@ -15,6 +15,8 @@ A kernel that reads a few numbers out of PyBullet's answers (tuples of floats, s
 nested) would pay numba's unboxing of every float in them, the ones it never reads included:
 :func:`tuple_float` and :func:`tuple_item` read a tuple's items through CPython's own calls
 instead, the tuple given by its address (``id(t)``; the caller holds it while the kernel runs).
+The other way, :func:`list_set_float` writes a number into a Python list the caller keeps (the
+lists of numbers PyBullet takes), :func:`list_item` finds a nested one.
 
 The locator is numba's in-tree one (``__pycache__`` beside the source) with that stamp; it
 applies only to files under registered roots (this package, or another one registered with
@@ -206,3 +208,42 @@ def tuple_item(typingctx, address, index):
         return builder.ptrtoint(item, context.get_value_type(types.intp))
 
     return types.intp(types.intp, types.intp), codegen
+
+
+def _list_call(context: Any, builder: Any, name: str, address: Any, index: Any,
+               item: Any = None) -> tuple[Any, Any]:  # fmt: skip
+    """CPython's ``PyList_GetItem`` (``item`` None) or ``PyList_SetItem`` of the list at
+    ``address``, and numba's Python API object of ``builder``."""
+    pyapi = context.get_python_api(builder)
+    lst = builder.inttoptr(address, pyapi.pyobj)
+    if item is None:
+        fnty = ir.FunctionType(pyapi.pyobj, [pyapi.pyobj, pyapi.py_ssize_t])
+        return builder.call(pyapi._get_function(fnty, name=name), [lst, index]), pyapi
+    fnty = ir.FunctionType(ir.IntType(32), [pyapi.pyobj, pyapi.py_ssize_t, pyapi.pyobj])
+    return builder.call(pyapi._get_function(fnty, name=name), [lst, index, item]), pyapi
+
+
+@intrinsic
+def list_item(typingctx, address, index):
+    """The address of item ``index`` of the list at ``address`` (a nested list; the outer one
+    holds it), 0 if there is none (CPython's error is then set: the caller must not go on)."""
+
+    def codegen(context, builder, signature, args):
+        item, _ = _list_call(context, builder, "PyList_GetItem", *args)
+        return builder.ptrtoint(item, context.get_value_type(types.intp))
+
+    return types.intp(types.intp, types.intp), codegen
+
+
+@intrinsic
+def list_set_float(typingctx, address, index, value):
+    """Item ``index`` of the list at ``address`` (``id(l)``, a list the caller keeps) becomes
+    the Python float ``value`` (the one it held is released)."""
+
+    def codegen(context, builder, signature, args):
+        pyapi = context.get_python_api(builder)
+        number = pyapi.float_from_double(args[2])  # (a new reference: the list takes it)
+        _list_call(context, builder, "PyList_SetItem", args[0], args[1], number)
+        return context.get_dummy_value()
+
+    return types.none(types.intp, types.intp, types.float64), codegen

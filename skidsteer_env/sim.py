@@ -382,7 +382,7 @@ class Simulator(SignalRecording, HoldsWorld):
         self._set_fused()
 
     def _set_fused(self) -> None:
-        """Whether a substep takes the fused call (:meth:`_fused_substep`)."""
+        """Whether a substep takes the fused call (:meth:`_fused_substeps`)."""
         known = self._grid is not None or (self._ground_call is None and self._ground_known)
         self._fused = self._core is not None and self._envelope is None and known
 

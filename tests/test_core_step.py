@@ -105,3 +105,20 @@ def test_the_fused_substeps_are_the_read_then_the_core_step(terrain):
         assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), name
     assert fz_a.tobytes() == fz_b.tobytes()
     assert energy_a == energy_b
+
+
+@pytest.mark.parametrize("overrides", [None, {"effects.rolling_resistance.coefficient": 0.01}])
+def test_pybullets_lists_hold_the_loads(overrides):
+    """The lists the loads' PyBullet calls take (refilled in place by the compiled assembly,
+    on the fused path and in the element loop) hold exactly the summed loads: each point
+    force and its point, and the joint torques."""
+    with Simulator("prototype", terrain="sand", overrides=overrides) as sim:
+        sim.reset(speed=2.0)
+        sim.run(0.2, DriveCommand.speeds(8.0, 5.0))
+        loads = sim.loads
+        n = int(loads.data["n_forces"])
+        assert (sim._core is None) == (overrides is not None)
+        assert loads._force_rows == loads.pairs[:n, 0].tolist()
+        assert loads._point_rows == loads.pairs[:n, 1].tolist()
+        assert loads._torque_row == loads.joint_total.tolist()
+        assert any(f != 0.0 for row in loads._force_rows for f in row)

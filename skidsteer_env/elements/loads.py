@@ -28,7 +28,7 @@ from itertools import repeat
 import numpy as np
 import pybullet as pb
 
-from skidsteer_env.kernel import kernel
+from skidsteer_env.kernel import kernel, list_item, list_set_float
 from skidsteer_env.wheels import WHEELS
 
 MAX_ACCOUNTS = 24
@@ -99,7 +99,13 @@ class Loads:
         self._clients = repeat(client)
         # each point force's (force, point) in one buffer, filled by assemble
         self.pairs = np.zeros((MAX_POINT_FORCES, 2, 3))
-        self._forces, self._points = self.pairs[:0, 0], self.pairs[:0, 1]
+        # what PyBullet's calls take, as Python lists that assemble refills in place: each
+        # point force's force and point ([x, y, z] each), the joint torques (kept: assemble
+        # holds their addresses)
+        self._force_rows: list[list[float]] = []
+        self._point_rows: list[list[float]] = []
+        self._torque_row = [0.0] * len(self.joint_ids)
+        self.lists = np.array([id(self._force_rows), id(self._point_rows), id(self._torque_row)])
 
     # ------------------------------------------------------------------ slots (bind time)
     def joint_torques(self, account: int) -> np.ndarray:
@@ -124,7 +130,8 @@ class Loads:
         self.record["account"][0, start:stop] = account
         self.data["n_forces"] = stop
         self._force_links += [-1 if s == CHASSIS_SLOT else self.wheel_links[s] for s in slots]
-        self._forces, self._points = self.pairs[:stop, 0], self.pairs[:stop, 1]
+        self._force_rows += [[0.0] * 3 for _ in slots]
+        self._point_rows += [[0.0] * 3 for _ in slots]
         return self.record["force"][0, start:stop], self.record["point"][0, start:stop]
 
     def _use(self, account: int) -> None:
@@ -138,21 +145,22 @@ class Loads:
         give the couples' axes)."""
         assemble(self.record, self.arm_joint, self.spin_joint, self.couple_parent,
                  self.parent_wheel, wheels, self.joint_total, self.parent_total,
-                 self.parent_couple, self.pairs)  # fmt: skip
+                 self.parent_couple, self.pairs, self.lists)  # fmt: skip
         self.push()
 
     def push(self) -> None:
-        """The PyBullet calls of loads already summed (:func:`assemble`): one
-        ``applyExternalForce`` per point force (PyBullet has no batched form), one
-        ``applyExternalTorque`` per loaded parent link, one call for all joint torques (as
-        :func:`torque_joints`). The force calls run from ``map`` (no Python loop per call)."""
+        """The PyBullet calls of loads already summed (:func:`assemble`, which also wrote the
+        lists these calls take): one ``applyExternalForce`` per point force (PyBullet has no
+        batched form), one ``applyExternalTorque`` per loaded parent link, one call for all
+        joint torques (as :func:`torque_joints`). The force calls run from ``map`` (no Python
+        loop per call)."""
         body, cid, world = self.body, self.client, pb.WORLD_FRAME
         for _ in map(
             pb.applyExternalForce,
             self._bodies,
             self._force_links,
-            self._forces.tolist(),
-            self._points.tolist(),
+            self._force_rows,
+            self._point_rows,
             self._worlds,
             self._clients,
         ):
@@ -163,7 +171,7 @@ class Loads:
             for link, total, couple in zip(self.parent_links, totals, couples, strict=True):
                 if total != 0.0:
                     pb.applyExternalTorque(body, link, couple, world, cid)
-        torques = self.joint_total.tolist()
+        torques = self._torque_row
         pb.setJointMotorControlArray(body, self.joint_ids, pb.TORQUE_CONTROL, torques, torques,
                                      torques, torques, torques, cid)  # fmt: skip
 
@@ -180,11 +188,12 @@ def torque_joints(body: int, joints: list[int], torques: list[float], client: in
 
 @kernel
 def assemble(loads, arm_joint, spin_joint, couple_parent, parent_wheel, wheels, joint_total,
-             parent_total, parent_couple, pairs):  # fmt: skip
+             parent_total, parent_couple, pairs, lists):  # fmt: skip
     """Sum every account's joint torques into ``joint_total`` and add the wheel couples: +M on
     the wheel's spin and roadarm joints, +M summed per parent link into ``parent_total`` and,
     about the axle of the parent's wheels (``parent_wheel``), into ``parent_couple`` (P, 3);
-    copy each point force and its point into ``pairs`` (K, 2, 3)."""
+    copy each point force and its point into ``pairs`` (K, 2, 3); write the forces, points and
+    joint torques into the Python lists whose addresses ``lists`` holds (:class:`Loads`)."""
     d = loads[0]
     for k in range(d.n_forces):
         for c in range(3):
@@ -209,3 +218,20 @@ def assemble(loads, arm_joint, spin_joint, couple_parent, parent_wheel, wheels, 
         axle = wheels[parent_wheel[p]].axle
         for k in range(3):
             parent_couple[p, k] = parent_total[p] * axle[k]
+    _fill_lists(pairs, d.n_forces, joint_total, lists)
+
+
+@kernel
+def _fill_lists(pairs, n_forces, joint_total, lists):
+    """The Python lists of :class:`Loads` (addresses in ``lists``: forces, points, joint
+    torques) from ``pairs`` and ``joint_total``: what ``tolist`` would give, into the same
+    lists every substep."""
+    for k in range(n_forces):
+        force, point = list_item(lists[0], k), list_item(lists[1], k)
+        if force == 0 or point == 0:
+            return  # (fewer lists than forces: CPython's IndexError is set, and stands)
+        for c in range(3):
+            list_set_float(force, c, pairs[k, 0, c])
+            list_set_float(point, c, pairs[k, 1, c])
+    for j in range(joint_total.shape[0]):
+        list_set_float(lists[2], j, joint_total[j])
