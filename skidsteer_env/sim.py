@@ -35,9 +35,9 @@ from skidsteer_env.elements.loads import Loads
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, open_step
 from skidsteer_env.errors import SkidSteerError
-from skidsteer_env.kernel import Direct
+from skidsteer_env.kernel import Direct, kernel, tuple_float, tuple_item
 from skidsteer_env.power.system import PowerSystem
-from skidsteer_env.query import read_ground_kernel
+from skidsteer_env.query import read_arguments
 from skidsteer_env.sim_signals import SignalRecording
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.terrain.ground import GroundModel, as_terrain
@@ -88,6 +88,45 @@ class VehicleState:
         if self.previous_velocity is None:
             return np.zeros(3)
         return self.rotation.T @ ((self.velocity - self.previous_velocity) / self.time_step)
+
+
+_N_WHEELS = WHEELS.count
+STATE_SIZE = 24 + 3 * _N_WHEELS  # the numbers of a VehicleState's arrays (state_kernel's)
+
+
+@kernel
+def state_kernel(chassis, joints, velocity, previous, euler, out):
+    """A :class:`VehicleState`'s arrays into ``out`` (:data:`STATE_SIZE`): the rotation (9,
+    row by row), roll, pitch and yaw, the CG velocity and the angular velocity in the body
+    frame (R^T v, R^T w: each row of R^T times the vector, summed in order, as numpy's product
+    of a transposed matrix sums them), the roadarm angles and rates and the wheel speeds (the
+    joint record's first 12 rows), the CG velocity and the one of a substep earlier in the
+    world frame (PyBullet's ``getBaseVelocity`` answers and ``getEulerFromQuaternion``'s,
+    given by their addresses; ``previous`` 0: none)."""
+    c = chassis[0]
+    rot, ang = c.rot, c.ang
+    lin = tuple_item(velocity, 0)
+    v0, v1, v2 = tuple_float(lin, 0), tuple_float(lin, 1), tuple_float(lin, 2)
+    for i in range(3):
+        for j in range(3):
+            out[3 * i + j] = rot[i, j]
+        out[9 + i] = tuple_float(euler, i)
+        out[12 + i] = rot[0, i] * v0 + rot[1, i] * v1 + rot[2, i] * v2
+        out[15 + i] = rot[0, i] * ang[0] + rot[1, i] * ang[1] + rot[2, i] * ang[2]
+    n = _N_WHEELS  # the joint record's arm rows, then its spin rows
+    for i in range(n):
+        out[18 + i] = joints[i].position
+        out[18 + n + i] = joints[i].velocity
+        out[18 + 2 * n + i] = joints[n + i].velocity
+    v = 18 + 3 * n
+    out[v], out[v + 1], out[v + 2] = v0, v1, v2
+    if previous != 0:
+        prev = tuple_item(previous, 0)
+        for k in range(3):
+            out[v + 3 + k] = tuple_float(prev, k)
+
+
+_STATE = Direct(state_kernel)  # (its arguments' types are the same for every simulator)
 
 
 class Simulator(SignalRecording, HoldsWorld):
@@ -322,6 +361,7 @@ class Simulator(SignalRecording, HoldsWorld):
         """The ground model of the present terrain at soil ``strength``, with the friction
         scale, attached to the substep's records."""
         self.ground_model = GroundModel(self.terrain, self.cfg.tire, soil_strength=strength)
+        self._read_args = None  # the fused read holds the ground model's arrays
         if self.friction_scale != 1.0:
             self.ground_model.scale_friction(self.friction_scale)
         self._attach_ground()
@@ -334,12 +374,17 @@ class Simulator(SignalRecording, HoldsWorld):
         self._ground_call = None if found is None else Direct(found[0])
         self._ground_args = () if found is None else found[1]
         self._envelope = envelope_for(self.cfg.tire, self.surface)
-        # the full query in one compiled call (skidsteer_env.query) on a height map when no
-        # envelope comes between its ground and the soil weights (on a plane, answered once,
-        # the separate calls cost less: fewer arguments to unbox, a uniform soil's test in Python)
-        self._read_ground = Direct(read_ground_kernel)
+        # the full query and the core elements' chain in one compiled call (CoreStep.step) where
+        # no Python comes between PyBullet's answers and the soil weights' test: no envelope, and
+        # the ground a height map or a plane answered once (_ground_known)
         self._grid = found[1] if found is not None and found[0] is height_normal_kernel else None
-        self._fused = self._envelope is None and self._grid is not None
+        self._read_args = None  # read_arguments(), made when first needed
+        self._set_fused()
+
+    def _set_fused(self) -> None:
+        """Whether a substep takes the fused call (:meth:`_fused_substeps`)."""
+        known = self._grid is not None or (self._ground_call is None and self._ground_known)
+        self._fused = self._core is not None and self._envelope is None and known
 
     def _attach_ground(self) -> None:
         """Point the tires at the ground model's soil tables and the ground model at the
@@ -392,7 +437,7 @@ class Simulator(SignalRecording, HoldsWorld):
         self.substeps = 0
         self._new_recording()
         self._yaw_last = (0.0, 0.0)
-        self._lin = self._prev_lin = None
+        self._velocity = self._prev_velocity = None  # getBaseVelocity's (lin, ang)
         self._query(GEOMETRY)
         self.reset_energy()
         return self.state
@@ -402,8 +447,11 @@ class Simulator(SignalRecording, HoldsWorld):
         """Advance ``n`` substeps holding ``command`` (default: the last command)."""
         if command is not None:
             self.command = command
-        for _ in range(n):
-            self._substep()
+        if self._fused and not self.recording:
+            self._fused_substeps(n)
+        else:
+            for _ in range(n):
+                self._substep()
         return self.state
 
     def advance(self) -> None:
@@ -420,6 +468,12 @@ class Simulator(SignalRecording, HoldsWorld):
         """Run for ``duration`` s; ``controller`` is a fixed command or a function of the
         simulator called every ``control_every`` substeps; ``stop`` ends the run early."""
         steps = int(round(duration / self.dt))
+        if stop is None and not callable(controller) and self._fused and not self.recording:
+            # nothing between the substeps can change the command: it is set once
+            if isinstance(controller, DriveCommand) and steps > 0:
+                self.command = controller
+            self._fused_substeps(steps)
+            return self.state
         for i in range(steps):
             if callable(controller) and i % control_every == 0:
                 self.command = controller(self)
@@ -468,33 +522,13 @@ class Simulator(SignalRecording, HoldsWorld):
     def _query(self, ground: int = NO_GROUND) -> None:
         """One batched PyBullet read of everything a substep needs (the hot path), and the
         ground under the wheels (``GEOMETRY``: height and normal; ``FULL``: also the soils)."""
-        # (positional client ids: PyBullet parses keywords at ~0.5 us a call)
-        body, cid, st = self.body.body, self.client, self.st
-        com, quat = pb.getBasePositionAndOrientation(body, cid)
-        self._prev_lin = self._lin
-        self._lin, ang = pb.getBaseVelocity(body, cid)
-        joints = pb.getJointStates(body, self._joints, cid)
-        # PyBullet keeps each link's world transform from before the last step until forward
-        # kinematics runs; applyExternalForce maps world points and forces through it, so a
-        # stale transform (a wheel spun by w dt since) puts every tire force in the wrong place.
-        # One link's query with computeForwardKinematics=1 refreshes the whole body.
-        pb.getLinkState(body, self._wheels[0], 0, 1, cid)  # computeForwardKinematics=1
-        if ground == FULL and self._fused:
-            ground_model = self.ground_model
-            if self._read_ground.call(com, quat, self._lin, ang, tuple(joints), st.chassis,
-                                      st.joints, self._chain, st.wheels, self._grid,
-                                      st.centre_x, st.centre_y, st.ground_height,
-                                      st.ground_normal, ground_model.gate,
-                                      ground_model.at):  # fmt: skip
-                ground_model.update(st.centre_x, st.centre_y)
-            self._follow(com)
-            self._state = None
-            return
+        st = self.st
+        pose, velocity, joints = self._pybullet_read()
         # PyBullet's tuples into the records, and the wheel centres and velocities from the
         # chain's kinematics (what getLinkStates with computeForwardKinematics=1 returns, for a
         # fraction of its cost), in one compiled call
-        self._read.call(com, quat, self._lin, ang, tuple(joints), st.chassis, st.joints,
-                        self._chain, st.wheels)  # fmt: skip
+        self._read.call(id(pose), id(velocity), id(joints), st.chassis, st.joints, self._chain,
+                        st.wheels)  # fmt: skip
         if ground:
             x, y = st.centre_x, st.centre_y
             if self._ground_call is not None:
@@ -503,12 +537,29 @@ class Simulator(SignalRecording, HoldsWorld):
             elif not self._ground_known:
                 self.surface.fill_height_and_normal(x, y, st.ground_height, st.ground_normal)
                 self._ground_known = self.surface.uniform  # a flat plane answers once
+                self._set_fused()
             if self._envelope is not None:  # tire.contact: envelope
                 self._envelope.apply(st.wheels, st.ground)
             if ground == FULL:
                 self.ground_model.update(x, y)
-                self._follow(com)
+                self._follow(pose[0])
         self._state = None
+
+    def _pybullet_read(self) -> tuple[tuple, tuple, tuple]:
+        """PyBullet's answers of a substep's read: (com, quat), (lin, ang) and the joint states
+        (kept: the state's velocities are built from them)."""
+        # (positional client ids: PyBullet parses keywords at ~0.5 us a call)
+        body, cid = self.body.body, self.client
+        self._pose = pose = pb.getBasePositionAndOrientation(body, cid)
+        self._prev_velocity = self._velocity
+        self._velocity = velocity = pb.getBaseVelocity(body, cid)
+        joints = pb.getJointStates(body, self._joints, cid)
+        # PyBullet keeps each link's world transform from before the last step until forward
+        # kinematics runs; applyExternalForce maps world points and forces through it, so a
+        # stale transform (a wheel spun by w dt since) puts every tire force in the wrong place.
+        # One link's query with computeForwardKinematics=1 refreshes the whole body.
+        pb.getLinkState(body, self._wheels[0], 0, 1, cid)  # computeForwardKinematics=1
+        return pose, velocity, joints
 
     def _follow(self, com: tuple[float, float, float]) -> None:
         """Keep the PyBullet ground under the chassis CG ``com`` (:meth:`Terrain.follow`, with
@@ -544,23 +595,24 @@ class Simulator(SignalRecording, HoldsWorld):
         return self.tires.view
 
     def _make_state(self) -> VehicleState:
-        st = self.st
-        rot = st.rot.copy()
-        rt = rot.T
-        vel = np.array(self._lin)
-        prev = None if self._prev_lin is None else np.array(self._prev_lin)
+        st, buf = self.st, np.empty(STATE_SIZE)
+        prev = self._prev_velocity
+        euler = pb.getEulerFromQuaternion(self._pose[1])  # (the quaternion's floats, as read)
+        _STATE.call(st.chassis, st.joints, id(self._velocity), 0 if prev is None else id(prev),
+                    id(euler), buf)  # fmt: skip
+        rot = buf[:9].reshape(3, 3)
         return VehicleState(
             time=self.time,
-            position=st.com.copy() - rot @ self.body.cg,
+            position=st.com - rot @ self.body.cg,
             rotation=rot,
-            rpy=np.array(pb.getEulerFromQuaternion(st.quat.tolist())),
-            velocity_body=rt @ vel,
-            omega_body=rt @ st.ang,
-            arm_angle=st.arm_angle.copy(),
-            arm_rate=st.arm_rate.copy(),
-            wheel_speed=st.spin_rate.copy(),
-            velocity=vel,
-            previous_velocity=prev,
+            rpy=buf[9:12],
+            velocity_body=buf[12:15],
+            omega_body=buf[15:18],
+            arm_angle=buf[18:24],
+            arm_rate=buf[24:30],
+            wheel_speed=buf[30:36],
+            velocity=buf[36:39],
+            previous_velocity=None if prev is None else buf[39:42],
             time_step=self.dt,
         )
 
@@ -577,9 +629,59 @@ class Simulator(SignalRecording, HoldsWorld):
     def _substep(self) -> None:
         if self.recording:
             self.command_log.note(self.time, self.command)
-        self._query(FULL)
+        if self._fused:
+            self._fused_substeps(1)
+        else:
+            self._element_substep()
+        if self.recording and self._log_rate_rows and self.substeps % self.log_every == 0:
+            self._query()
+            self._record()
+
+    def _fused_substeps(self, n: int) -> None:
+        """``n`` substeps of the fused path: PyBullet's reads, the read and the core chain in
+        one call (:meth:`CoreStep.step`; its kernel books the drivetrain's after_step), the
+        loads, the step; with nothing between the substeps (no recording, no callback), what
+        every substep reads is looked up once."""
+        if n <= 0:
+            return
+        body, cid, joint_ids, wheel = self.body.body, self.client, self._joints, self._wheels[0]
+        st, core, loads, ledger, dt, tile = (self.st, self._core, self.loads, self.ledger,
+                                             self.dt, self._tile)  # fmt: skip
+        if self._read_args is None:
+            self._read_args = read_arguments(st, self._chain, self._grid, self.ground_model)
+        read, self._state = self._read_args, None
+        base_pose, base_velocity, joint_states, link_state, step_simulation = (
+            pb.getBasePositionAndOrientation, pb.getBaseVelocity, pb.getJointStates,
+            pb.getLinkState, pb.stepSimulation,
+        )  # fmt: skip
+        step, push = core.step, loads.push
+        for _ in range(n):
+            # (the reads of _pybullet_read, and the state's velocities kept as it keeps them)
+            self._pose = pose = base_pose(body, cid)
+            self._prev_velocity = self._velocity
+            self._velocity = velocity = base_velocity(body, cid)
+            joints = joint_states(body, joint_ids, cid)
+            link_state(body, wheel, 0, 1, cid)  # computeForwardKinematics=1
+            close = ledger.open
+            if step(id(pose), id(velocity), id(joints), read, close):
+                self.ground_model.update(st.centre_x, st.centre_y)  # the soil weights are due
+                core.run(close)
+            if tile is not None:
+                self._follow(pose[0])
+            push()
+            ledger.open = True
+            step_simulation(cid)
+            self._stepped = True
+            self.time += dt
+            st.time = self.time
+            self.substeps += 1
+
+    def _element_substep(self) -> None:
+        """A substep where Python comes between PyBullet's answers and the force elements (an
+        envelope, a ground not yet answered, an element outside the core)."""
         st, core = self.st, self._core
-        if core is not None:  # (its kernel books the drivetrain's after_step)
+        self._query(FULL)
+        if core is not None:
             core.run(self.ledger.open)
             self.loads.push()
         else:
@@ -594,9 +696,6 @@ class Simulator(SignalRecording, HoldsWorld):
         self.time += self.dt
         st.time = self.time
         self.substeps += 1
-        if self.recording and self._log_rate_rows and self.substeps % self.log_every == 0:
-            self._query()
-            self._record()
 
 
 def _ledger_difference(now: dict, then: dict | None) -> dict:
