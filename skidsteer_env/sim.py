@@ -381,6 +381,12 @@ class Simulator(SignalRecording, HoldsWorld):
         self._read_args = None  # read_arguments(), made when first needed
         self._set_fused()
 
+    def run_elements_one_by_one(self) -> None:
+        """From now on run the force elements one by one (the element loop, bit for bit the
+        compiled core step), so that a wrapper of an element's calls takes effect."""
+        self._core = None
+        self._set_fused()
+
     def _set_fused(self) -> None:
         """Whether a substep takes the fused call (:meth:`_fused_substeps`)."""
         known = self._grid is not None or (self._ground_call is None and self._ground_known)

@@ -238,7 +238,7 @@ def _hook(sim: Simulator, hidden: dict[str, Any]) -> None:
     (module docstring)."""
     # the field vehicle runs its force elements one by one (the simulator's element loop, bit
     # for bit its compiled core step): the hooks below wrap the elements' calls
-    sim._core = None
+    sim.run_elements_one_by_one()
     if sim.power is not None and hidden.get("standing_drive", "payload" in hidden):
         step = sim.power.step
 
