@@ -111,6 +111,7 @@ def intervals_figure(table: pd.DataFrame):
     """rliable's interval estimates: a panel per estimator (columns) and course group (rows:
     overall, procedural), a 95 % interval bar and point per policy."""
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     groups = [g for g in ("overall", "procedural") if g in set(table.course)]
     policies = list(dict.fromkeys(table.policy))
@@ -132,6 +133,7 @@ def intervals_figure(table: pd.DataFrame):
             ax.set_title(f"{title}, {group}", fontsize=8)
             ax.set_xlabel("composite score", fontsize=8)
             ax.tick_params(labelsize=7)
+            ax.xaxis.set_major_locator(MaxNLocator(5))  # a panel 3 inches wide: 5 labels fit
     return fig
 
 
