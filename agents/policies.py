@@ -152,8 +152,8 @@ class NavigatorPolicy:
         if getattr(env, "residual", False):  # the environment adds the navigator itself
             return np.zeros(env.action_space.shape, dtype=np.float32), state
         nav = self._navigator()
-        state = env.sim.state if self.true_state else env.sensed_state
-        cmd = nav.command(state, env.step_time)
+        vehicle = env.sim.state if self.true_state else env.sensed_state
+        cmd = nav.command(vehicle, env.step_time)
         torque = np.asarray(cmd.wheel_torque) / env.sim.cfg.drive.max_wheel_torque
         action = WHEELS.side_values(torque) if env.action_space.shape[0] == 2 else torque
         return np.clip(action, -1.0, 1.0).astype(np.float32), state

@@ -362,7 +362,8 @@ def test_observation_noise_reaches_the_trackers_through_a_sensed_state_of_its_si
     env.reset(seed=2)
     policy = NavigatorPolicy(env)
     clean_policy = NavigatorPolicy(clean)
-    assert np.any(policy.predict(None)[0] != clean_policy.predict(None)[0])
+    action, recurrent = policy.predict(None, state="given")
+    assert np.any(action != clean_policy.predict(None)[0]) and recurrent == "given"
     residual = gym.make(ENV_ID, **SHORT, action_type="residual", observation_noise=std).unwrapped
     residual_clean = gym.make(ENV_ID, **SHORT, action_type="residual").unwrapped
     residual.reset(seed=2)

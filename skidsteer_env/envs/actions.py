@@ -33,6 +33,7 @@ class ActionType:
     size: ClassVar[int]
     swap: ClassVar[tuple[int, ...]]
     blocks: ClassVar[tuple[Block, ...]] = ()
+    plans: ClassVar[bool] = False  # whether plan() does anything (it reads the sensed state)
 
     @property
     def space(self) -> gym.spaces.Box:
@@ -97,6 +98,7 @@ class ResidualAction(ActionType):
               "N m", _navigator_share, (1.0, 1.0), (1, 0), sensed=False,
               scale_note="/ max_wheel_torque"),
     )  # fmt: skip
+    plans = True
 
     def __init__(self, scale: float) -> None:
         self.scale = scale

@@ -268,7 +268,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
                                cfg.max_episode_time, cfg.reward)  # fmt: skip
         self.task.start(self.sim.state)
         self.episode_time = 0.0
-        self.action_type.plan(self.task, self.sensed_state, self.step_time)
+        self._plan()
         return self._observation(), self._info({}) | {"conditions": dict(self.conditions)}
 
     def _start_pose(
@@ -383,10 +383,16 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self.previous_action = a
         info = self._info(out.terms, out.reason)
         if out.reason is None:
-            act.plan(self.task, self.sensed_state, self.step_time)
+            self._plan()
         if self.render_mode == "human":
             self.render()
         return self._observation(), out.reward, out.terminated, out.truncated, info
+
+    def _plan(self) -> None:
+        """The action type's preparation for the next action, where it has one (the residual's
+        navigator torques; asking for the sensed state draws its noise)."""
+        if self.action_type.plans:
+            self.action_type.plan(self.task, self.sensed_state, self.step_time)
 
     @property
     def sensed_state(self) -> Any:
