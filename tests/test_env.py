@@ -329,6 +329,28 @@ def test_randomised_observation_noise_draws_its_std_each_reset_and_perturbs_only
     clean.close()
 
 
+def test_noise_free_fraction_leaves_that_share_of_episodes_clean_and_the_rest_as_drawn():
+    """``randomise.noise_free_fraction``: in about that share of resets the randomised std is 0;
+    the others draw in [0, ceiling]; 0 keeps the draws of an env without the key."""
+    ceiling = {"observation_noise": 0.2}
+    mixed = gym.make(ENV_ID, **SHORT, randomise=ceiling | {"noise_free_fraction": 0.5})
+    plain = gym.make(ENV_ID, **SHORT, randomise=ceiling)
+    explicit_zero = gym.make(ENV_ID, **SHORT, randomise=ceiling | {"noise_free_fraction": 0.0})
+    stds = np.array([mixed.reset(seed=s)[1]["conditions"]["observation_noise"] for s in range(80)])
+    # 80 fair coins: 40 +- 4.5 clean; 20..60 is over 4 sigma either way
+    assert 20 <= np.sum(stds == 0.0) <= 60
+    assert np.all((stds >= 0.0) & (stds <= 0.2)) and len(set(stds[stds > 0])) == np.sum(stds > 0)
+    for seed in range(5):
+        a, b = plain.reset(seed=seed), explicit_zero.reset(seed=seed)
+        assert a[1]["conditions"] == b[1]["conditions"] and np.array_equal(a[0], b[0])
+    always = gym.make(ENV_ID, **SHORT, randomise=ceiling | {"noise_free_fraction": 1.0})
+    assert all(always.reset(seed=s)[1]["conditions"]["observation_noise"] == 0.0 for s in range(5))
+    with pytest.raises(ValueError, match="randomise.noise_free_fraction"):
+        gym.make(ENV_ID, **SHORT, randomise={"noise_free_fraction": 1.5})
+    for env in (mixed, plain, explicit_zero, always):
+        env.close()
+
+
 def test_observation_noise_reaches_the_trackers_through_a_sensed_state_of_its_size():
     """Without noise the sensed state is the simulator's own; with it, each sensed quantity
     deviates by the noise std times its observation block's scale (position at the cross-track

@@ -58,7 +58,8 @@ not observe (a grade, soft soil, a mass other than the nominal; Astrom and Murra
 ``observation_noise`` (default 0): Gaussian noise of that standard deviation (in the scaled units
 above) on entries 0-26, the sensed ones, drawn from a generator seeded at each reset (the same
 seed, the same noise); ``randomise.observation_noise`` adds a draw in [0, its value] to the std at
-each reset (``info["conditions"]["observation_noise"]`` is the episode's). The extras read the
+each reset, or nothing in a share ``randomise.noise_free_fraction`` of the episodes
+(``info["conditions"]["observation_noise"]`` is the episode's). The extras read the
 simulator and never see it. The same noise reaches the classical controllers: the navigator
 inside the ``residual`` action and the trackers run as policies (``agents.NavigatorPolicy``)
 read ``sensed_state``, the vehicle state with noise of that std times each sensed block's scale,
@@ -292,8 +293,13 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         [0, ``randomise.observation_noise``]) and the generator of its noise."""
         cfg = self.config
         std = cfg.observation_noise
-        if cfg.randomise.observation_noise:
-            std += float(rng.uniform(0.0, 1.0)) * cfg.randomise.observation_noise
+        randomise = cfg.randomise
+        if randomise.observation_noise:
+            # the noise-free coin is drawn only when asked for, so older draws keep their order
+            p_free = randomise.noise_free_fraction
+            noise_free = bool(p_free) and rng.uniform() < p_free
+            draw = float(rng.uniform(0.0, 1.0))
+            std += 0.0 if noise_free else draw * randomise.observation_noise
         self._noise_std = float(std)
         self._noise_rng = self._sensed_rng = None
         if std > 0.0:

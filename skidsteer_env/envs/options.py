@@ -98,6 +98,11 @@ class Randomisation(OptionSection):
         0.0, 0.0, MAX_OBSERVATION_NOISE,
         "observation-noise std drawn in [0, this] and added to observation_noise",
     )  # fmt: skip
+    # a policy trained almost always under noise stops tracking finely without it: a share of
+    # noise-free episodes keeps both regimes in the training distribution
+    noise_free_fraction: Number = number_field(
+        0.0, 0.0, 1.0, "share of episodes whose randomised observation noise is 0"
+    )
 
 
 class StartPerturbation(OptionSection):
