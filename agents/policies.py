@@ -27,6 +27,7 @@ import numpy as np
 
 from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.config.trackers import MpcConfig, StanleyConfig
+from skidsteer_env.control.estimator import StateEstimator
 from skidsteer_env.control.mpc import LinearModelMPC
 from skidsteer_env.control.navigator import Navigator
 from skidsteer_env.control.stanley import Stanley
@@ -116,8 +117,9 @@ def tuned_settings(name: str) -> dict[str, Any]:
 class NavigatorPolicy:
     """A classical tracker as a policy for one (unwrapped) CourseFollowingEnv: the one whose
     settings ``config`` is (:data:`TRACKERS`; None: the navigator's defaults, the paper's). It
-    reads the state through the environment's sensors (its observation noise), or with
-    ``true_state`` the simulator's own (an imitation teacher's privileged view)."""
+    reads the state through the environment's sensors (its observation noise) and, under noise,
+    a Kalman filter (``state_estimator``), or with ``true_state`` the simulator's own (an
+    imitation teacher's privileged view)."""
 
     def __init__(
         self, env: Any, config: NavigatorConfig | None = None, true_state: bool = False
@@ -127,6 +129,7 @@ class NavigatorPolicy:
         self.true_state = true_state  # True: a teacher's view, past the sensors' noise
         self._nav: Navigator | None = None
         self._path = None
+        self._estimator: StateEstimator | None = None
 
     def _navigator(self) -> Navigator:
         env = self.env
@@ -134,6 +137,7 @@ class NavigatorPolicy:
             kind = _controller(self.config)
             self._nav = kind(env.path, env.sim.cfg, self.config, speed=env.target_speed)
             self._path = env.path
+            self._estimator = None
         return self._nav
 
     def predict(
@@ -152,11 +156,24 @@ class NavigatorPolicy:
         if getattr(env, "residual", False):  # the environment adds the navigator itself
             return np.zeros(env.action_space.shape, dtype=np.float32), state
         nav = self._navigator()
-        vehicle = env.sim.state if self.true_state else env.sensed_state
-        cmd = nav.command(vehicle, env.step_time)
+        cmd = nav.command(self._vehicle(), env.step_time)
         torque = np.asarray(cmd.wheel_torque) / env.sim.cfg.drive.max_wheel_torque
         action = WHEELS.side_values(torque) if env.action_space.shape[0] == 2 else torque
         return np.clip(action, -1.0, 1.0).astype(np.float32), state
+
+    def _vehicle(self) -> Any:
+        """The state the tracker acts on: the simulator's with ``true_state``; else the sensed
+        one, through a Kalman filter (``control.estimator``) where there is sensor noise and the
+        settings' ``state_estimator`` is on (the default)."""
+        env = self.env
+        if self.true_state:
+            return env.sim.state
+        noise = env.sensor_noise
+        if noise is None or not (self.config or NavigatorConfig()).state_estimator:
+            return env.sensed_state
+        if self._estimator is None:
+            self._estimator = StateEstimator(noise)
+        return self._estimator.estimate(env.sensed_state)
 
 
 def _controller(config: NavigatorConfig | None) -> type[Navigator]:

@@ -7,8 +7,8 @@ should cost the episode under way, not the ones before it. Each finished episode
 
 The key is a SHA-256 over everything that decides the episode's numbers: the course, the
 episode's index and seed, the distance driven, the protocol's conditions (randomisation, start
-perturbation, observation noise), the segment length, the package version, the record's format
-and the policy's
+perturbation, observation noise), the segment length, the package version, the record's format,
+under noise the trackers' state estimator, and the policy's
 files (a saved model's zip, with the ``config.yaml`` and normalisation statistics that
 :class:`agents.SB3Policy` reads beside it, by content, not by path: a retrained model at the same
 path is a new policy). The simulator's code is not in it beyond the package version: after
@@ -27,6 +27,8 @@ from typing import Any
 
 from skidsteer_env.bench.protocol import RECORD_FORMAT, REFERENCE, Settings, Task
 from skidsteer_env.io import write_json
+
+ESTIMATOR_FORMAT = 1  # of the trackers' state estimator (control.estimator); in a noisy key
 
 
 class EpisodeStore:
@@ -50,6 +52,8 @@ class EpisodeStore:
             "package_version": __version__,
             "record_format": RECORD_FORMAT,
         }
+        if estimates_state(task.policy) and noisy(what["conditions"]):
+            what["state_estimator"] = ESTIMATOR_FORMAT
         return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()
 
     def load(self, task: Task) -> dict[str, Any] | None:
@@ -76,11 +80,26 @@ def policy_digest(policy: str) -> str:
     from agents.policies import normalisation_stats, tracker_config, tracker_name
 
     if (name := tracker_name(policy)) is not None:
-        return f"{name}:{tracker_config(policy).model_dump_json()}"
+        # the estimator decides nothing without noise: the key names it only under noise
+        return f"{name}:{tracker_config(policy).model_dump_json(exclude={'state_estimator'})}"
 
     path = Path(policy).resolve()
     parts = [path, path.with_name("config.yaml"), normalisation_stats(path)]
     return _digest(tuple((str(p), p.stat().st_mtime_ns) for p in parts if p.is_file()))
+
+
+def estimates_state(policy: str) -> bool:
+    """Whether ``policy`` is a classical tracker that reads a Kalman estimate under noise
+    (``state_estimator``: the reference navigator and every tracker by default)."""
+    from agents.policies import tracker_config, tracker_name
+
+    return tracker_name(policy) is not None and tracker_config(policy).state_estimator
+
+
+def noisy(options: dict[str, Any]) -> bool:
+    """Whether environment ``options`` give the sensors noise (fixed or randomised)."""
+    randomised = (options.get("randomise") or {}).get("observation_noise", 0.0)
+    return bool(options.get("observation_noise", 0.0) or randomised)
 
 
 @lru_cache(maxsize=16)

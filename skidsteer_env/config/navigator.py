@@ -48,3 +48,8 @@ class NavigatorConfig(Section):
     slip_gain: float = Field(
         0.2, gt=0, description="traction control: torque cut per m/s of excess slip, of max"
     )
+    # read by agents.NavigatorPolicy (a tracker run as a policy); the residual action's navigator
+    # reads the raw sensed state, as its policies were trained
+    state_estimator: bool = Field(
+        True, description="under sensor noise: track a Kalman estimate (control.estimator)"
+    )

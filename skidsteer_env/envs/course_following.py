@@ -64,7 +64,9 @@ simulator and never see it. The same noise reaches the classical controllers: th
 inside the ``residual`` action and the trackers run as policies (``agents.NavigatorPolicy``)
 read ``sensed_state``, the vehicle state with noise of that std times each sensed block's scale,
 in physical units (position at the cross-track scale, 0.25 m for a std of 0.05; yaw at the
-heading error's), drawn from a stream of its own.
+heading error's), drawn from a stream of its own. ``sensor_noise`` gives those stds: a tracker
+run as a policy filters the sensed state with them (``control.estimator``, a Kalman filter);
+the residual's navigator reads it unfiltered.
 
 Mirror symmetry: the vehicle and the task are symmetric about the vehicle's x-z plane, so the
 mirror image of a state is as valid a state, and the navigator's action there is the mirror of
@@ -147,6 +149,7 @@ from skidsteer_env.envs.observations import (
     SENSED_SIZE,
     ObservationLayout,
     sensed_state,
+    sensor_std,
 )
 from skidsteer_env.envs.options import (
     ACTION_TYPES,
@@ -411,6 +414,13 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             state = self.sim.state
             self._sensed = (state, sensed_state(state, self._sensed_rng, self._noise_std))
         return self._sensed[1]
+
+    @property
+    def sensor_noise(self) -> dict[str, np.ndarray] | None:
+        """This episode's sensor noise std by sensed block, in physical units
+        (:func:`~skidsteer_env.envs.observations.sensor_std`), or None without noise: what a
+        state estimator is told of its sensors."""
+        return sensor_std(self._noise_std) if self._noise_std > 0.0 else None
 
     @property
     def step_time(self) -> float:

@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from skidsteer_env.envs.task import INTEGRAL_LIMITS
+from skidsteer_env.frames import rotation_from_rpy
 from skidsteer_env.wheels import WHEELS
 
 LOOKAHEAD_M = (5.0, 10.0, 15.0, 20.0, 25.0)  # the look-ahead points along the path, m
@@ -117,6 +118,12 @@ SENSED_SIZE = sum(b.size for b in SENSED_BLOCKS)  # 27: the entries observation 
 _SENSED_SCALE = {b.name: np.array(b.scale) for b in SENSED_BLOCKS}
 
 
+def sensor_std(std: float) -> dict[str, np.ndarray]:
+    """Each sensed block's noise std in its physical unit for an observation noise ``std``
+    (in the observation's scaled units): ``std`` times the block's scale, by block name."""
+    return {name: std * scale for name, scale in _SENSED_SCALE.items()}
+
+
 def sensed_state(state: Any, noise: np.random.Generator, std: float) -> Any:
     """A copy of the VehicleState ``state`` as noisy sensors give it to a controller: each
     quantity a sensed block observes plus Gaussian noise of ``std`` times that block's scale,
@@ -124,7 +131,7 @@ def sensed_state(state: Any, noise: np.random.Generator, std: float) -> Any:
     per unit; yaw at the heading error's, pi rad; velocity, rates, roll, pitch and wheel speeds at
     their own). ``rotation`` and the world ``velocity`` follow the noisy attitude and body
     velocity; the roadarm states are not sensed and stay as they are."""
-    k = {name: std * scale for name, scale in _SENSED_SCALE.items()}
+    k = sensor_std(std)
     position = state.position.copy()
     position[:2] += noise.normal(0.0, k["cross_track"][0], 2)
     rpy = state.rpy + noise.normal(0.0, np.append(k["attitude"], k["heading_error"]))
@@ -138,17 +145,6 @@ def sensed_state(state: Any, noise: np.random.Generator, std: float) -> Any:
         velocity=rotation @ velocity_body, omega_body=omega_body, wheel_speed=wheel_speed,
         previous_velocity=None,
     )  # fmt: skip
-
-
-def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
-    """The body-to-world rotation (3, 3) of roll, pitch, yaw (rad), Z-Y-X: Rz(yaw) Ry(pitch)
-    Rx(roll)."""
-    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])  # fmt: skip
 
 
 def extra_block(name: str, n_act: int, action_swap: tuple[int, ...]) -> Block:
