@@ -227,7 +227,8 @@ class SB3Policy:
     average of two samples is not a sample of the policy).
     """
 
-    ENV_KEYS = ("action_type", "residual_scale", "control_rate", "observation_extras", "reward")
+    ENV_KEYS = ("action_type", "residual_scale", "control_rate", "observation_extras", "reward",
+                "state_estimator")  # fmt: skip
 
     def __init__(self, path: str | os.PathLike) -> None:
         path = Path(path)

@@ -81,3 +81,20 @@ def test_a_policy_is_known_by_its_files_not_its_path(tmp_path):
     # the other trackers are known by name and settings too: no two share a stored episode
     trackers = ["stanley", "mpc", "stanley:stanley_gain=2", "mpc:slip_scale=0", "navigator"]
     assert len({policy_digest(p) for p in [*trackers, "navigator:slip_limit=0.5"]}) == 6
+
+
+def test_a_policy_linking_another_model_beside_its_own_config_is_another_policy(tmp_path):
+    """A folder whose model.zip links another folder's, beside a config.yaml of its own (one
+    that changes what the observations mean), is keyed apart: the links are not followed to
+    the other folder's config."""
+    from skidsteer_env.bench.store import policy_digest
+
+    base = tmp_path / "base"
+    base.mkdir()
+    (base / "model.zip").write_bytes(b"weights")
+    (base / "config.yaml").write_text("env: {}\n")
+    linked = tmp_path / "linked"
+    linked.mkdir()
+    (linked / "model.zip").symlink_to(base / "model.zip")
+    (linked / "config.yaml").write_text("env: {state_estimator: true}\n")
+    assert policy_digest(str(linked / "model.zip")) != policy_digest(str(base / "model.zip"))

@@ -149,3 +149,43 @@ def test_a_table_is_read_up_to_its_last_row():
     doc = "x\n<!-- table: t -->\n| a | b |\n|---|---|\n| one | 1 |\n| two | 2 |\n\nafter |\n"
     start, end, rows = _table_rows(doc, "t")
     assert list(rows) == ["one", "two"] and doc[end:] == "\nafter |\n"
+
+
+# stored benchmark reports: a suite's report in docs keeps every episode's row (bench.csv); the
+# cheapest completed episode of each kind of policy (the reference navigator, another tracker, a
+# saved model) is driven again here and must give the stored numbers, so a model change that
+# moves the benchmark cannot leave the report behind unnoticed
+REPORTS = {"docs/bench-suite": "heldout"}
+STORED = ("time_s", "cross_track_rms_m", "source_energy_kwh_per_km", "max_roll_deg")
+
+
+def _kind(policy: str) -> str:
+    from agents.policies import is_tracker
+
+    return "reference" if policy == "navigator" else "tracker" if is_tracker(policy) else "model"
+
+
+@pytest.mark.slow("drives the cheapest stored episode of three policies (a minute)")
+@pytest.mark.parametrize("folder", sorted(REPORTS))
+def test_a_stored_benchmark_report_is_what_the_code_drives_today(folder):
+    import pandas as pd
+
+    from skidsteer_env.bench.protocol import Task, run_task
+    from skidsteer_env.bench.suite import load_suite, suite_settings
+
+    rows = pd.read_csv(ROOT / folder / "bench.csv")
+    rows = rows[rows["success"] == 1.0].assign(kind=rows["policy"].map(_kind))
+    cheapest = rows.sort_values("driven_time_s").groupby("kind").head(1)
+    assert set(cheapest["kind"]) == {"reference", "tracker", "model"}, f"{folder}: too few kinds"
+    suite = load_suite(REPORTS[folder])
+    for row in cheapest.itertuples():
+        policy = str(ROOT / row.policy) if row.kind == "model" else row.policy
+        settings = suite_settings(suite, (policy,))
+        task = Task(policy, row.course, int(row.episode), int(row.seed))
+        today = run_task(task, settings)["row"]
+        for column in STORED:
+            stored = getattr(row, column)
+            assert today[column] == pytest.approx(stored, rel=1e-9), (
+                f"{folder}: {row.policy} on {row.course} episode {row.episode}: {column} "
+                f"{today[column]} today, {stored} stored: run the suite again"
+            )

@@ -161,3 +161,46 @@ def test_the_store_key_names_the_estimator_only_under_noise(noise, tmp_path):
     on = store.key(Task("mpc", "flat", 0, 1))
     off = store.key(Task("mpc:state_estimator=false", "flat", 0, 1))
     assert (on == off) == (noise == 0.0)
+
+
+EXTRAS = ["previous_action", "speed_ahead"]
+
+
+def _observation_errors(**options) -> np.ndarray:
+    """Each observation entry's RMS deviation from a noise-free twin driven alike, 150 steps."""
+    course = {"course": "procedural:4294967305:0.5:200", "observation_extras": EXTRAS}
+    env, clean = gym.make(ENV_ID, **course, **options), gym.make(ENV_ID, **course)
+    obs, _ = env.reset(seed=1)
+    ref, _ = clean.reset(seed=1)
+    deviations = []
+    for k in range(150):
+        action = np.array([0.4, 0.3 + 0.1 * math.sin(k / 10)], dtype=np.float32)
+        obs, ref = env.step(action)[0], clean.step(action)[0]
+        if k >= 30:
+            deviations.append(obs - ref)
+    env.close()
+    clean.close()
+    return np.sqrt(np.mean(np.square(deviations), axis=0))
+
+
+def test_a_filtered_observation_is_closer_to_the_truth_than_the_raw_one_and_only_where_sensed():
+    from skidsteer_env.envs.observations import SENSED_BLOCKS, SENSED_SIZE
+
+    raw = _observation_errors(observation_noise=STD)
+    filtered = _observation_errors(observation_noise=STD, state_estimator=True)
+    assert np.all(filtered[SENSED_SIZE:] == 0.0)
+    names = [b.name for b in SENSED_BLOCKS for _ in range(b.size)]
+    for name in ("velocity", "cross_track", "heading_error", "wheel_speeds", "soc"):
+        at = [i for i, n in enumerate(names) if n == name]
+        assert np.all(filtered[at] < 0.6 * raw[at]), (name, filtered[at], raw[at])
+
+
+def test_the_filtered_observation_without_noise_is_the_plain_one():
+    a = gym.make(ENV_ID, course="flat", max_distance=30.0, state_estimator=True)
+    b = gym.make(ENV_ID, course="flat", max_distance=30.0)
+    np.testing.assert_array_equal(a.reset(seed=2)[0], b.reset(seed=2)[0])
+    for _ in range(20):
+        action = np.array([0.5, 0.4], dtype=np.float32)
+        np.testing.assert_array_equal(a.step(action)[0], b.step(action)[0])
+    with pytest.raises(ValueError, match="state_estimator"):
+        gym.make(ENV_ID, course="flat", state_estimator="sometimes")

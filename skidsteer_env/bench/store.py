@@ -83,7 +83,8 @@ def policy_digest(policy: str) -> str:
         # the estimator decides nothing without noise: the key names it only under noise
         return f"{name}:{tracker_config(policy).model_dump_json(exclude={'state_estimator'})}"
 
-    path = Path(policy).resolve()
+    # absolute, not resolved: a policy folder may link another's model beside its own config
+    path = Path(policy).absolute()
     parts = [path, path.with_name("config.yaml"), normalisation_stats(path)]
     return _digest(tuple((str(p), p.stat().st_mtime_ns) for p in parts if p.is_file()))
 

@@ -21,7 +21,8 @@ is the CG's and the position the reference point's; their difference in a turn (
 CG's offset, centimetres per second) is left to the position updates.
 
 Roll and pitch each get a linear Kalman filter on ``[angle, rate]`` (angle' = angle + rate dt,
-both measured), and each wheel speed a scalar random-walk filter.
+both measured), and each wheel speed (and, for an environment's filtered observation, the
+battery's state of charge) a scalar random-walk filter.
 
 The process noise is the only setting: the accelerations the vehicle can plausibly change by in
 one control step, half its traction-limited capability (Bar-Shalom et al.'s guidance for the
@@ -46,6 +47,9 @@ ACCEL_STD = 3.0  # m/s^2: forward and lateral body acceleration, the white-noise
 YAW_ACCEL_STD = 2.0  # rad/s^2
 ATTITUDE_ACCEL_STD = 4.0  # rad/s^2: roll and pitch
 WHEEL_ACCEL_STD = 20.0  # rad/s^2
+# 1/s: the fastest the state of charge moves, ~180 kW of peak discharge from a pack of ~4.2 kWh
+# (7 Ah at ~600 V; assets/power)
+SOC_DRIFT = 0.04
 
 
 def _wrap(angle: float) -> float:
@@ -112,16 +116,17 @@ class AngleRateFilter:
 
 
 class RandomWalkFilter:
-    """Scalar Kalman filters of values that each drift as a random walk (the wheel speeds)."""
+    """Scalar Kalman filters of values that each drift as a random walk whose rate has std
+    ``drift_std`` (unit per s; the wheel speeds, the state of charge)."""
 
-    def __init__(self, measurement: np.ndarray, measure_std: np.ndarray, accel_std: float) -> None:
+    def __init__(self, measurement: np.ndarray, measure_std: np.ndarray, drift_std: float) -> None:
         self.x = measurement.astype(float).copy()
         self.R = np.square(measure_std)
         self.P = self.R.copy()
-        self.accel_std = accel_std
+        self.drift_std = drift_std
 
     def predict(self, dt: float) -> None:
-        self.P = self.P + (self.accel_std * dt) ** 2
+        self.P = self.P + (self.drift_std * dt) ** 2
 
     def update(self, z: np.ndarray) -> None:
         gain = self.P / (self.P + self.R)

@@ -66,7 +66,10 @@ read ``sensed_state``, the vehicle state with noise of that std times each sense
 in physical units (position at the cross-track scale, 0.25 m for a std of 0.05; yaw at the
 heading error's), drawn from a stream of its own. ``sensor_noise`` gives those stds: a tracker
 run as a policy filters the sensed state with them (``control.estimator``, a Kalman filter);
-the residual's navigator reads it unfiltered.
+the residual's navigator reads it unfiltered. ``state_estimator=True`` puts the same filter in
+front of the observation: under noise, entries 0-26 are then read from the filtered state (its
+place on the path found anew; the state of charge through a filter of its own) instead of
+carrying the noise raw.
 
 Mirror symmetry: the vehicle and the task are symmetric about the vehicle's x-z plane, so the
 mirror image of a state is as valid a state, and the navigator's action there is the mirror of
@@ -138,6 +141,7 @@ import numpy as np
 
 from skidsteer_env.config import SimConfig, load_vehicle, with_overrides
 from skidsteer_env.config.vehicle import VehicleConfig
+from skidsteer_env.control.estimator import SOC_DRIFT, RandomWalkFilter, StateEstimator
 from skidsteer_env.control.navigator import Navigator
 from skidsteer_env.courses import load_course
 from skidsteer_env.courses.course import Course
@@ -147,6 +151,7 @@ from skidsteer_env.envs.observations import (
     LOOKAHEAD_M,
     OBSERVATION_LIMIT,
     SENSED_SIZE,
+    EstimatedView,
     ObservationLayout,
     sensed_state,
     sensor_std,
@@ -233,6 +238,8 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self._sensed_rng: np.random.Generator | None = None
         self._noise_std = 0.0
         self._sensed: Any = None  # this step's sensed state, drawn when first asked for
+        self._estimator: StateEstimator | None = None  # with state_estimator under noise
+        self._soc_filter: RandomWalkFilter | None = None
 
     def set_difficulty(self, high: float, low: float = 0.0) -> None:
         """Procedural courses draw their difficulty uniformly in [low, high] (both in [0, 1])
@@ -304,11 +311,15 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             draw = float(rng.uniform(0.0, 1.0))
             std += 0.0 if noise_free else draw * randomise.observation_noise
         self._noise_std = float(std)
-        self._noise_rng = self._sensed_rng = None
+        self._noise_rng = self._sensed_rng = self._estimator = None
         if std > 0.0:
             seed = int(rng.integers(0, 2**31 - 1))
             self._noise_rng = np.random.default_rng(seed)
             self._sensed_rng = np.random.default_rng([seed, 1])  # the controllers' own stream
+            if cfg.state_estimator:
+                self._estimator = StateEstimator(sensor_std(std))
+                soc = self.sim.power.battery.soc if self.sim.power is not None else 1.0
+                self._soc_filter = RandomWalkFilter(np.array([soc]), np.array([std]), SOC_DRIFT)
         self.conditions["observation_noise"] = self._noise_std
 
     def _start_soc(self, rng: np.random.Generator) -> None:
@@ -434,7 +445,17 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
 
     def _observation(self) -> np.ndarray:
         """The observation (module docstring), float32 (n_obs,)."""
-        return self.observation_layout.observe(self, self._noise_rng, self._noise_std)
+        if self._estimator is None:
+            return self.observation_layout.observe(self, self._noise_rng, self._noise_std)
+        state = self._estimator.estimate(self.sensed_state)
+        soc = None
+        if self.sim.power is not None:  # the gauge's noise, filtered as a slow random walk
+            gauge = self.sim.power.battery.soc + self._noise_rng.normal(0.0, self._noise_std)
+            self._soc_filter.predict(self.step_time)
+            self._soc_filter.update(np.array([gauge]))
+            soc = float(self._soc_filter.x[0])
+        view = EstimatedView(self, state, soc)
+        return self.observation_layout.observe(self, None, 0.0, sensed=view)
 
     def mirror_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """This environment's :func:`mirror_maps` (its action type and observation extras)."""

@@ -16,10 +16,12 @@ import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from operator import attrgetter
+from types import SimpleNamespace
 from typing import Any, Protocol
 
 import numpy as np
 
+from skidsteer_env.control.path import wrap_angle
 from skidsteer_env.envs.task import INTEGRAL_LIMITS
 from skidsteer_env.frames import rotation_from_rpy
 from skidsteer_env.wheels import WHEELS
@@ -147,6 +149,23 @@ def sensed_state(state: Any, noise: np.random.Generator, std: float) -> Any:
     )  # fmt: skip
 
 
+class EstimatedView:
+    """What the sensed blocks read, as a state estimator sees it: ``sim.state`` the estimated
+    VehicleState, ``task.errors`` and ``task.speed_target`` its place on ``env``'s path (found
+    near the vehicle's), ``sim.power.battery.soc`` the estimated state of charge."""
+
+    def __init__(self, env: Any, state: Any, soc: float | None) -> None:
+        x, y = float(state.position[0]), float(state.position[1])
+        proj = env.path.project(x, y, env.task.errors.s)
+        heading = wrap_angle(float(state.rpy[2]) - proj.heading)
+        errors = SimpleNamespace(s=proj.s, cross_track=proj.lateral, heading=heading)
+        speed_target = env.path.speed_at(proj.s, env.target_speed)
+        self.task = SimpleNamespace(errors=errors, speed_target=speed_target)
+        power = None if soc is None else SimpleNamespace(battery=SimpleNamespace(soc=soc))
+        self.sim = SimpleNamespace(state=state, power=power)
+        self.path = env.path
+
+
 def extra_block(name: str, n_act: int, action_swap: tuple[int, ...]) -> Block:
     """The ``observation_extras`` block ``name`` with ``n_act`` actions that the mirror image
     permutes by ``action_swap``."""
@@ -196,13 +215,16 @@ class ObservationLayout:
         """Block name -> its number of entries, in order."""
         return {b.name: b.size for b in self.blocks}
 
-    def observe(self, env: Any, noise: np.random.Generator | None, std: float) -> np.ndarray:
+    def observe(
+        self, env: Any, noise: np.random.Generator | None, std: float, sensed: Any = None
+    ) -> np.ndarray:
         """The observation of ``env`` now, float32 (size,): each block's quantity over its
-        scale, the sensed ones plus Gaussian noise of ``std`` (drawn from ``noise``, if given),
-        clipped to +-:data:`OBSERVATION_LIMIT`."""
+        scale, the sensed ones plus Gaussian noise of ``std`` (drawn from ``noise``, if given)
+        or, with ``sensed``, read from it instead (an :class:`EstimatedView`), clipped to
+        +-:data:`OBSERVATION_LIMIT`."""
         raw = np.empty(self.size)
-        for read, where in self._reads:
-            raw[where] = read(env)
+        for i, (read, where) in enumerate(self._reads):
+            raw[where] = read(env if sensed is None or i >= len(SENSED_BLOCKS) else sensed)
         obs = np.divide(raw, self.scale, out=raw)
         if noise is not None:
             obs[:SENSED_SIZE] += noise.normal(0.0, std, SENSED_SIZE)

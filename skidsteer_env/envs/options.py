@@ -238,6 +238,9 @@ class CourseFollowingConfig(OptionSection):
     observation_noise: Number = number_field(
         0.0, 0.0, MAX_OBSERVATION_NOISE, "std of Gaussian noise on each scaled observation entry"
     )
+    state_estimator: bool = Field(
+        False, description="under noise: the sensed entries from a Kalman estimate of the state"
+    )
     observation_extras: Annotated[tuple[str, ...], PlainValidator(_extras)] = Field(
         (), description="entries appended to the observation, in order"
     )
