@@ -19,6 +19,7 @@ with tuned traction control), and ``"NAME:tuned,KEY=VALUE"`` those with an overr
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 from typing import Any
@@ -268,14 +269,50 @@ class SB3Policy:
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = np.asarray(observation, dtype=np.float32)
         if self.mirror is None:
-            return self.model.predict(self._normalised(obs), state, episode_start, deterministic)
+            return self._predict(self._normalised(obs), state, episode_start, deterministic)
         if not deterministic:
             raise ValueError("a mirror-averaged policy acts deterministically only")
         perm, sign, action_perm = self.mirror
         image = (obs[..., perm] * sign).astype(np.float32)
-        action, state = self.model.predict(self._normalised(obs), state, episode_start, True)
-        mirrored, _ = self.model.predict(self._normalised(image), None, episode_start, True)
+        action, state = self._predict(self._normalised(obs), state, episode_start, True)
+        mirrored, _ = self._predict(self._normalised(image), None, episode_start, True)
         return (0.5 * (action + mirrored[..., action_perm])).astype(action.dtype), state
+
+    def _predict(self, obs: np.ndarray, state: Any, episode_start: Any, deterministic: bool):
+        """The model's ``predict`` for a normalised observation; one observation's
+        deterministic PPO action by :meth:`_mean_action`, which gives the same numbers."""
+        if deterministic and obs.ndim == 1 and self._actor is not None:
+            return self._mean_action(obs), state
+        return self.model.predict(obs, state, episode_start, deterministic)
+
+    @functools.cached_property
+    def _actor(self) -> Any:
+        """The PPO policy whose mean action :meth:`_mean_action` reads (a Gaussian over a box),
+        switched to evaluation once; None for any other model."""
+        from gymnasium import spaces
+        from stable_baselines3.common.distributions import DiagGaussianDistribution
+
+        policy = getattr(self.model, "policy", None)
+        ok = isinstance(getattr(policy, "action_dist", None), DiagGaussianDistribution)
+        if not ok or not isinstance(policy.action_space, spaces.Box) or policy.squash_output:
+            return None
+        policy.set_training_mode(False)
+        return policy
+
+    def _mean_action(self, obs: np.ndarray) -> np.ndarray:
+        """A deterministic PPO action: stable-baselines3's ``predict`` (features, actor
+        network, the Gaussian's mean, clipped to the action box) without what it does on every
+        call beside (the training-mode switch over every module, a distribution object): a
+        third of a benchmark episode's time."""
+        import torch
+
+        policy = self._actor
+        with torch.no_grad():
+            x = torch.as_tensor(obs.reshape((1, *policy.observation_space.shape)))
+            features = policy.extract_features(x, policy.pi_features_extractor)
+            mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
+        action = mean.cpu().numpy().reshape(policy.action_space.shape)
+        return np.clip(action, policy.action_space.low, policy.action_space.high)
 
     def _normalised(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` as the network saw observations in training (VecNormalize's statistics)."""
