@@ -156,8 +156,9 @@ def _conditions_md(table: pd.DataFrame) -> str:
     header = ["policy", "condition set", "n", "success", "composite", "composite - navigator",
               "beats"]  # fmt: skip
     return (
-        "Procedural cases by condition set (observation noise reaches every policy: the "
-        "trackers read a sensed state with the same noise, unfiltered):\n\n" + _table(header, rows)
+        "Procedural cases by condition set (observation noise reaches every policy: a learned "
+        "one in its observation, a tracker through a Kalman filter of the same sensors):\n\n"
+        + _table(header, rows)
     )
 
 

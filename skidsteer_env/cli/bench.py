@@ -57,7 +57,7 @@ def add(sub: argparse._SubParsersAction) -> None:
         "--observation-noise",
         type=number(0.0, 1.0),
         default=0.0,
-        help="std of the observation noise (every policy: trackers read a sensed state)",
+        help="std of the observation noise (every policy; trackers filter their sensors)",
     )
     bench.add_argument(
         "--no-reference",
