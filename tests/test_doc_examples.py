@@ -151,11 +151,12 @@ def test_a_table_is_read_up_to_its_last_row():
     assert list(rows) == ["one", "two"] and doc[end:] == "\nafter |\n"
 
 
-# stored benchmark reports: a suite's report in docs keeps every episode's row (bench.csv); the
-# cheapest completed episode of each kind of policy (the reference navigator, another tracker, a
+# stored benchmark reports: a report in docs keeps every episode's row (bench.csv); the cheapest
+# completed episode of each kind of policy in it (the reference navigator, another tracker, a
 # saved model) is driven again here and must give the stored numbers, so a model change that
-# moves the benchmark cannot leave the report behind unnoticed
-REPORTS = {"docs/bench-suite": "heldout"}
+# moves the benchmark cannot leave the report behind unnoticed. Each report's settings: a suite
+# by name, or None for the default protocol on the whole named courses, 10 seeds.
+REPORTS: dict[str, str | None] = {"docs/bench-suite": "heldout", "docs/bench-pure": None}
 STORED = ("time_s", "cross_track_rms_m", "source_energy_kwh_per_km", "max_roll_deg")
 
 
@@ -165,27 +166,33 @@ def _kind(policy: str) -> str:
     return "reference" if policy == "navigator" else "tracker" if is_tracker(policy) else "model"
 
 
-@pytest.mark.slow("drives the cheapest stored episode of three policies (a minute)")
+def _report_settings(suite: str | None, policy: str):
+    from skidsteer_env.bench.protocol import Settings
+    from skidsteer_env.bench.suite import load_suite, suite_settings
+
+    if suite is None:
+        return Settings((policy,), tuple(COURSE_IDS), 10)
+    return suite_settings(load_suite(suite), (policy,))
+
+
+@pytest.mark.slow("drives the cheapest stored episode of each kind of policy (a minute)")
 @pytest.mark.parametrize("folder", sorted(REPORTS))
 def test_a_stored_benchmark_report_is_what_the_code_drives_today(folder):
     import pandas as pd
 
     from skidsteer_env.bench.protocol import Task, run_task
-    from skidsteer_env.bench.suite import load_suite, suite_settings
 
     rows = pd.read_csv(ROOT / folder / "bench.csv")
     rows = rows[rows["success"] == 1.0].assign(kind=rows["policy"].map(_kind))
     cheapest = rows.sort_values("driven_time_s").groupby("kind").head(1)
-    assert set(cheapest["kind"]) == {"reference", "tracker", "model"}, f"{folder}: too few kinds"
-    suite = load_suite(REPORTS[folder])
+    assert {"reference", "model"} <= set(cheapest["kind"]), f"{folder}: too few kinds"
     for row in cheapest.itertuples():
         policy = str(ROOT / row.policy) if row.kind == "model" else row.policy
-        settings = suite_settings(suite, (policy,))
         task = Task(policy, row.course, int(row.episode), int(row.seed))
-        today = run_task(task, settings)["row"]
+        today = run_task(task, _report_settings(REPORTS[folder], policy))["row"]
         for column in STORED:
             stored = getattr(row, column)
             assert today[column] == pytest.approx(stored, rel=1e-9), (
                 f"{folder}: {row.policy} on {row.course} episode {row.episode}: {column} "
-                f"{today[column]} today, {stored} stored: run the suite again"
+                f"{today[column]} today, {stored} stored: run the benchmark again"
             )
