@@ -26,6 +26,8 @@ to the last bit (the simulator's trajectories are pinned).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from skidsteer_env.kernel import kernel
@@ -58,3 +60,26 @@ def cell(a: np.ndarray, lo: int, n: int, x: float) -> tuple[int, float]:
     at or below the first breakpoint and ``(n - 2, 1.0)`` at or above the last."""
     i, t = interval(a, lo, n, x)
     return min(max(i, 0), n - 2), t
+
+
+@kernel
+def interp(xp: np.ndarray, fp: np.ndarray, x: float) -> float:
+    """``np.interp(x, xp, fp)`` of one ``x`` on strictly increasing breakpoints ``xp`` (n >= 2),
+    to the last bit: numpy's operation sequence (``slope * (x - xp[j]) + fp[j]``, the other end
+    if that is NaN; ``fp[j]`` at a breakpoint; the end values beyond the ends; NaN for NaN),
+    callable from compiled code and, past numba's dispatch, for a fraction of np.interp's
+    ~2 us."""
+    if math.isnan(x):
+        return x
+    j, _ = interval(xp, 0, xp.shape[0], x)
+    if j < 0:
+        return fp[0]
+    if j >= xp.shape[0] - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    value = slope * (x - xp[j]) + fp[j]
+    if math.isnan(value):  # (numpy's fallback: from the other end of the interval)
+        value = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(value) and fp[j] == fp[j + 1]:
+            value = fp[j]
+    return value

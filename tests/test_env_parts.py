@@ -159,3 +159,18 @@ def test_the_task_judges_a_drive_without_the_environment(prototype):
     assert outs[-1].terms["terminal"] == 0.0 and len(outs) == math.ceil(2.0 / dt)
     assert abs(task.errors.s) < 0.05 and sum(o.terms["progress"] for o in outs) < 0.05
     assert math.isclose(task.speed_target, 4.0)
+
+
+@pytest.mark.parametrize("size", [2, 6, 9])
+def test_the_squared_action_change_is_numpys_float32_sum(size):
+    """The action-rate measure sums in float32 as numpy does, to the last bit (compiled below
+    8 entries, numpy's own pairwise sum above)."""
+    from skidsteer_env.envs.task import squared_change
+
+    rng = np.random.default_rng(size)
+    for _ in range(2000):
+        a, b = (rng.uniform(-1.0, 1.0, size).astype(np.float32) for _ in range(2))
+        expected = float(np.add.reduce((a - b) ** 2))
+        assert np.float64(squared_change(a, b)).tobytes() == np.float64(expected).tobytes()
+    twice = np.repeat(a, 2)[::2]  # a strided view takes numpy's path
+    assert squared_change(twice, a) == 0.0

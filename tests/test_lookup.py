@@ -8,7 +8,7 @@ from bisect import bisect_right
 import numpy as np
 import pytest
 
-from skidsteer_env.lookup import cell, interval
+from skidsteer_env.lookup import cell, interp, interval
 
 
 def expected(a: list[float], x: float) -> tuple[int, float]:
@@ -73,3 +73,19 @@ def test_cell_interpolates_as_np_interp() -> None:
         i, t = cell(x, 0, 30, v)
         got.append(y[i] + t * (y[i + 1] - y[i]))
     np.testing.assert_allclose(got, np.interp(q, x, y), rtol=1e-12, atol=1e-12)
+
+
+def bits(x: float) -> bytes:
+    return np.float64(x).tobytes()
+
+
+@pytest.mark.parametrize("n", [2, 5, 200])
+def test_interp_is_np_interp_to_the_last_bit(n: int) -> None:
+    rng = np.random.default_rng(n)
+    xp = np.array(breakpoints(rng, n))
+    fp = rng.uniform(-30.0, 30.0, n)
+    fp[n // 2 :] = fp[n // 2]  # a flat stretch too
+    xs = [*rng.uniform(xp[0] - 5.0, xp[-1] + 5.0, 500), *xp, xp[0], xp[-1], -math.inf, math.inf]
+    for x in xs:
+        assert bits(interp(xp, fp, float(x))) == bits(np.interp(x, xp, fp)), x
+    assert math.isnan(interp(xp, fp, math.nan))

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skidsteer_env.kernel import Direct, kernel
-from skidsteer_env.lookup import cell
+from skidsteer_env.lookup import cell, interp
 
 SEARCH_BACK_M = 10.0
 SEARCH_AHEAD_M = 40.0
@@ -92,6 +92,8 @@ class Path:
         """The speed profile at ``s`` (linear between waypoints), or ``default`` if none."""
         if self.speeds is None:
             return default
+        if type(s) is float:
+            return _INTERP.call(self.s, self.speeds, s)
         return float(np.interp(s, self.s, self.speeds))
 
     def speeds_at(self, s: np.ndarray, default: float) -> np.ndarray:
@@ -209,6 +211,8 @@ def _point(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray,
 
 # The kernels of every control step's tracking past numba's dispatch (~1 us a call): a Path's
 # own arrays always have one type (float64, C order), and the calls that come here have float
-# scalars and, for the look-ahead, a contiguous float64 vector (checked above).
+# scalars and, for the look-ahead, a contiguous float64 vector (checked above); a speed profile
+# is float64 in C order as well.
 _NEAR = Direct(_closest_near)
 _FROM = Direct(_points_from)
+_INTERP = Direct(interp)

@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from skidsteer_env.envs.task import INTEGRAL_LIMITS
+from skidsteer_env.kernel import Direct, kernel
 from skidsteer_env.wheels import WHEELS
 
 LOOKAHEAD_M = (5.0, 10.0, 15.0, 20.0, 25.0)  # the look-ahead points along the path, m
@@ -194,6 +195,7 @@ class ObservationLayout:
         self._reads = [(b.read, w.start if b.size == 1 else w)
                        for b, w in zip(self.blocks, self._slices, strict=True)]  # fmt: skip
         self.action_swap = np.array(action.swap)
+        self._raw = np.empty(self.size)  # the quantities before scaling
 
     @property
     def structure(self) -> dict[str, int]:
@@ -204,15 +206,17 @@ class ObservationLayout:
         """The observation of ``env`` now, float32 (size,): each block's quantity over its
         scale, the sensed ones plus Gaussian noise of ``std`` (drawn from ``noise``, if given),
         clipped to +-:data:`OBSERVATION_LIMIT`."""
-        raw = np.empty(self.size)
+        raw = self._raw  # (every entry is written again: the result is a new array)
         for read, where in self._reads:
             raw[where] = read(env)
-        obs = np.divide(raw, self.scale, out=raw)
-        if noise is not None:
-            obs[:SENSED_SIZE] += noise.normal(0.0, std, SENSED_SIZE)
-        # np.clip's values for a fraction of its call (its Python dispatch)
-        np.minimum(np.maximum(obs, -OBSERVATION_LIMIT, out=obs), OBSERVATION_LIMIT, out=obs)
-        return obs.astype(np.float32)
+        obs = np.empty(self.size, dtype=np.float32)
+        if noise is None:
+            _SCALED.call(raw, self.scale, OBSERVATION_LIMIT, obs)
+            return obs
+        scaled = np.divide(raw, self.scale)
+        scaled[:SENSED_SIZE] += noise.normal(0.0, std, SENSED_SIZE)
+        _clipped(scaled, OBSERVATION_LIMIT, obs)
+        return obs
 
     def mirror_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(perm, sign, action_perm)``: the mirror image of an observation is
@@ -223,6 +227,35 @@ class ObservationLayout:
             perm.extend(where.start + i for i in local)
         sign = np.concatenate([b.mirror for b in self.blocks])
         return np.array(perm), sign, self.action_swap.copy()
+
+
+@kernel
+def _clipped(values, limit, out):
+    """``out`` (float32): ``values`` clipped to +-``limit``, as ``np.minimum(np.maximum(values,
+    -limit), limit).astype(np.float32)`` gives them (NaN stays NaN, -0.0 stays -0.0)."""
+    for i in range(values.shape[0]):
+        out[i] = _clip(values[i], limit)
+
+
+@kernel
+def _scaled(raw, scale, limit, out):
+    """``out`` (float32): ``raw / scale`` entry by entry, clipped to +-``limit`` (see
+    :func:`_clipped`)."""
+    for i in range(raw.shape[0]):
+        out[i] = _clip(raw[i] / scale[i], limit)
+
+
+@kernel
+def _clip(v, limit):
+    """``v`` within +-``limit``; NaN stays NaN (as numpy's maximum and minimum give it)."""
+    if v < -limit:
+        return -limit
+    if v > limit:
+        return limit
+    return v
+
+
+_SCALED = Direct(_scaled)  # (a layout's own float64 arrays and a new float32 one)
 
 
 def table(blocks: Iterable[Block], start: int | None = 0) -> str:

@@ -22,6 +22,7 @@ from skidsteer_env.control.navigator import Navigator, TrackingErrors
 from skidsteer_env.control.path import Path, wrap_angle
 from skidsteer_env.envs.rewards import Reward, StepMeasures
 from skidsteer_env.health import state_problem
+from skidsteer_env.kernel import Direct, kernel
 from skidsteer_env.scenarios.course_run import RunMonitor
 
 NUMERICAL_FAILURE = "numerical failure"
@@ -117,7 +118,7 @@ class CourseTask:
         self.locate(sim.state)
         e, st = self.errors, sim.state
         gained = e.s - self._s_prev
-        change = float(np.add.reduce((action - previous) ** 2))
+        change = squared_change(action, previous)
         m = StepMeasures(gained, self.speed_target * dt, abs(e.cross_track), abs(e.heading),
                          energy_j, float(st.rpy[0]), float(st.rpy[1]), change)  # fmt: skip
         self._s_prev = e.s
@@ -132,9 +133,11 @@ class CourseTask:
     def _integrate(self, gained: float, dt: float) -> None:
         """Add a step of ``dt`` s that gained ``gained`` m to the error integrals (speed error,
         m/s x s; lateral error, m x s), each clamped to +-its limit."""
-        errors = (self.speed_target - gained / dt, self.errors.cross_track)
-        for k, (error, limit) in enumerate(zip(errors, INTEGRAL_LIMITS, strict=True)):
-            self.integrals[k] = min(max(self.integrals[k] + error * dt, -limit), limit)
+        (speed_limit, lateral_limit), integrals = INTEGRAL_LIMITS, self.integrals
+        speed = float(integrals[0]) + (self.speed_target - gained / dt) * dt
+        lateral = float(integrals[1]) + self.errors.cross_track * dt
+        integrals[0] = min(max(speed, -speed_limit), speed_limit)
+        integrals[1] = min(max(lateral, -lateral_limit), lateral_limit)
 
     def info(self, state: Any, terms: dict[str, float], reason: str | None, time_s: float,
              course: str | None) -> dict[str, Any]:  # fmt: skip
@@ -155,3 +158,32 @@ class CourseTask:
             "time_s": time_s,
             "course": course,
         }
+
+
+def squared_change(action: np.ndarray, previous: np.ndarray) -> float:
+    """The sum of the squared changes from the action ``previous`` to ``action`` (float32
+    (size,) each, as the policy gave them): ``np.add.reduce((action - previous) ** 2)`` in
+    float32, to the last bit (numpy sums fewer than 8 entries in order; more it sums
+    pairwise, and gets them itself)."""
+    if _small_f32(action) and _small_f32(previous):
+        return _SQUARED_CHANGE.call(action, previous)
+    return float(np.add.reduce((action - previous) ** 2))
+
+
+@kernel
+def _squared_change(action, previous):
+    """:func:`squared_change` of two float32 vectors of fewer than 8 entries."""
+    total = np.float32(0.0)
+    for i in range(action.shape[0]):
+        d = action[i] - previous[i]
+        total += d * d
+    return total
+
+
+def _small_f32(a: np.ndarray) -> bool:
+    """``a`` a contiguous float32 vector of fewer than 8 entries (the type of the
+    :data:`_SQUARED_CHANGE` calls)."""
+    return a.dtype == np.float32 and a.ndim == 1 and a.shape[0] < 8 and a.flags.c_contiguous
+
+
+_SQUARED_CHANGE = Direct(_squared_change)  # (past numba's dispatch: the types are checked)

@@ -104,7 +104,8 @@ class RunMonitor:
         if err.s >= self.target - 0.5:
             self.reason, self.completed = "completed", True
             return True
-        roll, pitch = (abs(math.degrees(a)) for a in st.rpy[:2])
+        rpy = st.rpy
+        roll, pitch = abs(math.degrees(rpy[0])), abs(math.degrees(rpy[1]))
         if roll > ROLLOVER_DEG or pitch > ROLLOVER_DEG:
             self.reason = "rollover"
             return True
