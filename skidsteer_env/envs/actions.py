@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 from skidsteer_env.envs.observations import WHEEL_MIRROR, Block
+from skidsteer_env.kernel import Direct, kernel
 from skidsteer_env.wheels import WHEELS
 
 
@@ -51,11 +52,12 @@ class ActionType:
             ) from None
         if a.size != self.size:
             raise ValueError(f"action must be {self.size} numbers in [-1, 1], got shape {a.shape}")
-        values = a.ravel().tolist()
-        if not all(map(math.isfinite, values)):
-            raise ValueError(f"action must be finite numbers in [-1, 1], got {values}")
-        # np.clip's values for a fraction of its call (its Python dispatch)
-        return np.minimum(np.maximum(a.reshape(self.size), -1.0), 1.0)
+        if a.ndim != 1 or not a.flags.c_contiguous:
+            a = np.ascontiguousarray(a.reshape(self.size))
+        out = np.empty(self.size, dtype=np.float32)
+        if not _CLIPPED.call(a, out):
+            raise ValueError(f"action must be finite numbers in [-1, 1], got {a.tolist()}")
+        return out
 
     def plan(self, task: Any, state: Any, dt: float) -> None:
         """Prepare for the next action from the vehicle ``state`` (a step of ``dt`` s ahead) and
@@ -67,13 +69,49 @@ class ActionType:
         raise NotImplementedError
 
 
+@kernel
+def _clipped(a, out):
+    """``out``: the float32 action ``a`` clipped to [-1, 1] (``np.minimum(np.maximum(a, -1),
+    1)``); False, and ``out`` unfinished, if an entry is not finite."""
+    for i in range(a.shape[0]):
+        v = a[i]
+        if not math.isfinite(v):
+            return False
+        out[i] = -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
+    return True
+
+
+_CLIPPED = Direct(_clipped)  # (contiguous float32 vectors: checked above)
+_EACH_WHEEL = np.arange(WHEELS.count)
+
+
+def _scaled(a: np.ndarray, scale: float, entry: np.ndarray) -> np.ndarray:
+    """``(a.astype(float) * scale)[entry]`` (float64 (len(entry),)) of the checked action ``a``:
+    the torque of each wheel from the entry of ``a`` it takes."""
+    if a.dtype != np.float32 or a.ndim != 1 or not a.flags.c_contiguous:
+        return (a.astype(float) * scale)[entry]  # (not as checked: the kernel's types only)
+    out = np.empty(entry.shape[0])
+    _SCALED.call(a, float(scale), entry, out)
+    return out
+
+
+@kernel
+def _scaled_entries(a, scale, entry, out):
+    """``out[k] = float(a[entry[k]]) * scale`` (see :func:`_scaled`)."""
+    for k in range(entry.shape[0]):
+        out[k] = np.float64(a[entry[k]]) * scale
+
+
+_SCALED = Direct(_scaled_entries)  # (checked actions, float scales, int64 index vectors)
+
+
 class SidesAction(ActionType):
     """Left and right torque, the same on a side's three wheels."""
 
     name, size, swap = "sides", 2, (1, 0)
 
     def wheel_torque(self, a: np.ndarray, max_torque: float) -> np.ndarray:
-        return (a.astype(float) * max_torque)[WHEELS.side]
+        return _scaled(a, max_torque, WHEELS.side)
 
 
 class SixAction(ActionType):
@@ -82,7 +120,7 @@ class SixAction(ActionType):
     name, size, swap = "six", 6, WHEEL_MIRROR
 
     def wheel_torque(self, a: np.ndarray, max_torque: float) -> np.ndarray:
-        return a.astype(float) * max_torque
+        return _scaled(a, max_torque, _EACH_WHEEL)
 
 
 def _navigator_share(env: Any) -> np.ndarray:

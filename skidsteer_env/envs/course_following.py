@@ -379,8 +379,9 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         a = act.checked(action)
         torque = act.wheel_torque(a, sim.cfg.drive.max_wheel_torque)
         sim.step(DriveCommand(wheel_torque=torque), self._substeps)
-        self.episode_time += self._substeps * sim.dt
-        out = self.task.step(sim, a, self.previous_action, self._substeps * sim.dt)
+        step_time = self._substeps * sim.dt
+        self.episode_time += step_time
+        out = self.task.step(sim, a, self.previous_action, step_time)
         if out.problem is not None:  # the world keeps no state of its failure: a fresh one
             self._failed = True
             info = self._info(out.terms, NUMERICAL_FAILURE) | {"failure": out.problem}

@@ -98,7 +98,7 @@ class CourseTask:
 
     def locate(self, state: Any) -> None:
         """Locate the vehicle ``state`` on the path: the errors and the speed target there."""
-        e, position = self.errors, state.position
+        e, position = self.navigator.errors, state.position
         proj = self.navigator.locate(float(position[0]), float(position[1]))
         e.s, e.cross_track = proj.s, proj.lateral
         e.heading = wrap_angle(float(state.rpy[2]) - proj.heading)
@@ -112,30 +112,33 @@ class CourseTask:
             terms = self.reward.failure()
             return StepOutcome(terms, float(terms["terminal"]), True, False, NUMERICAL_FAILURE,
                                problem)  # fmt: skip
-        bus = sim.power.bus_power_w if sim.power is not None else 0.0
-        energy_j = max(bus, 0.0) * dt
+        power, st = sim.power, sim.state
+        energy_j = max(power.bus_power_w if power is not None else 0.0, 0.0) * dt
         self.bus_energy_j += energy_j
-        self.locate(sim.state)
-        e, st = self.errors, sim.state
-        gained = e.s - self._s_prev
+        self.locate(st)
+        e = self.navigator.errors
+        s, rpy, target = e.s, st.rpy, e.speed_target  # (as locate left them)
+        gained = s - self._s_prev
         change = squared_change(action, previous)
-        m = StepMeasures(gained, self.speed_target * dt, abs(e.cross_track), abs(e.heading),
-                         energy_j, float(st.rpy[0]), float(st.rpy[1]), change)  # fmt: skip
-        self._s_prev = e.s
-        self._integrate(gained, dt)
-        ended = self.monitor(sim)
-        truncated = ended and self.monitor.reason == TIME_LIMIT
+        m = StepMeasures(gained, target * dt, abs(e.cross_track), abs(e.heading), energy_j,
+                         float(rpy[0]), float(rpy[1]), change)  # fmt: skip
+        self._s_prev = s
+        self._integrate(gained, dt, target, e.cross_track)
+        monitor = self.monitor
+        ended = monitor(sim)
+        truncated = ended and monitor.reason == TIME_LIMIT
         terminated = ended and not truncated
-        terms = self.reward(m, self.monitor.reason if terminated else None)
-        reason = self.monitor.reason if ended else None
+        terms = self.reward(m, monitor.reason if terminated else None)
+        reason = monitor.reason if ended else None
         return StepOutcome(terms, float(sum(terms.values())), terminated, truncated, reason)
 
-    def _integrate(self, gained: float, dt: float) -> None:
-        """Add a step of ``dt`` s that gained ``gained`` m to the error integrals (speed error,
-        m/s x s; lateral error, m x s), each clamped to +-its limit."""
+    def _integrate(self, gained: float, dt: float, target: float, lateral: float) -> None:
+        """Add a step of ``dt`` s that gained ``gained`` m at the speed target ``target`` m/s
+        and the lateral error ``lateral`` m to the error integrals (speed error, m/s x s;
+        lateral error, m x s), each clamped to +-its limit."""
         (speed_limit, lateral_limit), integrals = INTEGRAL_LIMITS, self.integrals
-        speed = float(integrals[0]) + (self.speed_target - gained / dt) * dt
-        lateral = float(integrals[1]) + self.errors.cross_track * dt
+        speed = float(integrals[0]) + (target - gained / dt) * dt
+        lateral = float(integrals[1]) + lateral * dt
         integrals[0] = min(max(speed, -speed_limit), speed_limit)
         integrals[1] = min(max(lateral, -lateral_limit), lateral_limit)
 
