@@ -16,7 +16,8 @@ nested) would pay numba's unboxing of every float in them, the ones it never rea
 :func:`tuple_float` and :func:`tuple_item` read a tuple's items through CPython's own calls
 instead, the tuple given by its address (``id(t)``; the caller holds it while the kernel runs).
 The other way, :func:`list_set_float` writes a number into a Python list the caller keeps (the
-lists of numbers PyBullet takes), :func:`list_item` finds a nested one.
+lists of numbers PyBullet takes), :func:`list_item` finds a nested one. :func:`fma` is the fused
+multiply-add, for the products a BLAS kernel computes with one.
 
 The locator is numba's in-tree one (``__pycache__`` beside the source) with that stamp; it
 applies only to files under registered roots (this package, or another one registered with
@@ -247,3 +248,14 @@ def list_set_float(typingctx, address, index, value):
         return context.get_dummy_value()
 
     return types.none(types.intp, types.intp, types.float64), codegen
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """``a * b + c`` rounded once (IEEE fused multiply-add, LLVM's ``llvm.fma``: the CPU's
+    instruction, or an exact software one where it has none), float64."""
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return types.float64(types.float64, types.float64, types.float64), codegen
