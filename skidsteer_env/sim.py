@@ -35,7 +35,7 @@ from skidsteer_env.elements.loads import Loads
 from skidsteer_env.elements.state import SubstepState
 from skidsteer_env.energy import EnergyLedger, close_step, mechanical_energy, open_step
 from skidsteer_env.errors import SkidSteerError
-from skidsteer_env.kernel import Direct, kernel, tuple_float, tuple_item
+from skidsteer_env.kernel import Direct, fma, kernel, tuple_float, tuple_item
 from skidsteer_env.power.system import PowerSystem
 from skidsteer_env.query import read_arguments
 from skidsteer_env.sim_signals import SignalRecording
@@ -91,18 +91,19 @@ class VehicleState:
 
 
 _N_WHEELS = WHEELS.count
-STATE_SIZE = 24 + 3 * _N_WHEELS  # the numbers of a VehicleState's arrays (state_kernel's)
+STATE_SIZE = 27 + 3 * _N_WHEELS  # the numbers of a VehicleState's arrays (state_kernel's)
 
 
 @kernel
-def state_kernel(chassis, joints, velocity, previous, euler, out):
+def state_kernel(chassis, joints, velocity, previous, euler, cg, out):
     """A :class:`VehicleState`'s arrays into ``out`` (:data:`STATE_SIZE`): the rotation (9,
     row by row), roll, pitch and yaw, the CG velocity and the angular velocity in the body
     frame (R^T v, R^T w: each row of R^T times the vector, summed in order, as numpy's product
     of a transposed matrix sums them), the roadarm angles and rates and the wheel speeds (the
     joint record's first 12 rows), the CG velocity and the one of a substep earlier in the
     world frame (PyBullet's ``getBaseVelocity`` answers and ``getEulerFromQuaternion``'s,
-    given by their addresses; ``previous`` 0: none)."""
+    given by their addresses; ``previous`` 0: none), and the reference point, the CG less R
+    times the body-frame ``cg`` (m; see :func:`_rotated`)."""
     c = chassis[0]
     rot, ang = c.rot, c.ang
     lin = tuple_item(velocity, 0)
@@ -124,6 +125,16 @@ def state_kernel(chassis, joints, velocity, previous, euler, out):
         prev = tuple_item(previous, 0)
         for k in range(3):
             out[v + 3 + k] = tuple_float(prev, k)
+    for i in range(3):
+        out[v + 6 + i] = c.com[i] - _rotated(rot, i, cg)
+
+
+@kernel
+def _rotated(rot, i, x):
+    """Entry ``i`` of the product of the rotation ``rot`` (3, 3) and the vector ``x`` (3,),
+    summed as numpy's ``rot @ x`` sums it (OpenBLAS's gemv kernel: fused multiply-adds of the
+    middle, first and last products, plus 0.0), so that the state is the one numpy made."""
+    return fma(rot[i, 2], x[2], fma(rot[i, 0], x[0], rot[i, 1] * x[1])) + 0.0
 
 
 _STATE = Direct(state_kernel)  # (its arguments' types are the same for every simulator)
@@ -605,12 +616,11 @@ class Simulator(SignalRecording, HoldsWorld):
         prev = self._prev_velocity
         euler = pb.getEulerFromQuaternion(self._pose[1])  # (the quaternion's floats, as read)
         _STATE.call(st.chassis, st.joints, id(self._velocity), 0 if prev is None else id(prev),
-                    id(euler), buf)  # fmt: skip
-        rot = buf[:9].reshape(3, 3)
+                    id(euler), self.body.cg, buf)  # fmt: skip
         return VehicleState(
             time=self.time,
-            position=st.com - rot @ self.body.cg,
-            rotation=rot,
+            position=buf[42:45],
+            rotation=buf[:9].reshape(3, 3),
             rpy=buf[9:12],
             velocity_body=buf[12:15],
             omega_body=buf[15:18],
