@@ -10,7 +10,7 @@ of the path (y left).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -21,9 +21,8 @@ SEARCH_BACK_M = 10.0
 SEARCH_AHEAD_M = 40.0
 
 
-@dataclass(frozen=True)
-class Projection:
-    """Where a point lies relative to the path."""
+class Projection(NamedTuple):
+    """Where a point lies relative to the path (a named tuple: made every control step)."""
 
     s: float  # arc length of the closest point, m
     lateral: float  # signed distance, + left of the path, m

@@ -57,20 +57,18 @@ class Block:
         return len(self.scale)
 
 
-def _yaw_rate(env: Any) -> float:
-    return env.sim.state.omega_body[2]
+@dataclass(frozen=True)
+class StateEntries:
+    """A block's read of the vehicle's state (``env.sim.state``, a VehicleState): the entries
+    ``index`` of its array ``field``. :class:`ObservationLayout` gathers all such reads of an
+    observation in one compiled call."""
 
+    field: str
+    index: tuple[int, ...]
 
-def _velocity(env: Any) -> np.ndarray:
-    return env.sim.state.velocity_body[:2]  # forward, left
-
-
-def _attitude(env: Any) -> np.ndarray:
-    return env.sim.state.rpy[:2]  # roll, pitch
-
-
-def _attitude_rate(env: Any) -> np.ndarray:
-    return env.sim.state.omega_body[:2]  # roll rate, pitch rate
+    def __call__(self, env: Any) -> Any:
+        values = getattr(env.sim.state, self.field)
+        return values[self.index[0]] if len(self.index) == 1 else values[list(self.index)]
 
 
 def _look_ahead(env: Any) -> np.ndarray:
@@ -112,12 +110,13 @@ def _speed_ahead(env: Any) -> np.ndarray:
 
 
 SENSED_BLOCKS: tuple[Block, ...] = (
-    Block("velocity", "body-frame velocity forward, left", (25.0, 5.0), "m/s", _velocity,
-          (1.0, -1.0)),
-    Block("yaw_rate", "yaw rate", (1.0,), "rad/s", _yaw_rate, (-1.0,)),
-    Block("attitude", "roll, pitch", (0.5, 0.5), "rad", _attitude, (-1.0, 1.0)),
-    Block("attitude_rate", "roll rate, pitch rate", (1.0, 1.0), "rad/s", _attitude_rate,
+    Block("velocity", "body-frame velocity forward, left", (25.0, 5.0), "m/s",
+          StateEntries("velocity_body", (0, 1)), (1.0, -1.0)),
+    Block("yaw_rate", "yaw rate", (1.0,), "rad/s", StateEntries("omega_body", (2,)), (-1.0,)),
+    Block("attitude", "roll, pitch", (0.5, 0.5), "rad", StateEntries("rpy", (0, 1)),
           (-1.0, 1.0)),
+    Block("attitude_rate", "roll rate, pitch rate", (1.0, 1.0), "rad/s",
+          StateEntries("omega_body", (0, 1)), (-1.0, 1.0)),
     Block("cross_track", "lateral error (+ left of the path)", (5.0,), "m",
           attrgetter("task.errors.cross_track"), (-1.0,)),
     Block("heading_error", "heading error", (math.pi,), "rad",
@@ -127,7 +126,7 @@ SENSED_BLOCKS: tuple[Block, ...] = (
     Block("speed_target", "speed target where the vehicle is", (25.0,), "m/s",
           attrgetter("task.speed_target"), (1.0,)),
     Block("wheel_speeds", "wheel speeds LF..RR", (60.0,) * 6, "rad/s",
-          attrgetter("sim.state.wheel_speed"), (1.0,) * 6, WHEEL_MIRROR),
+          StateEntries("wheel_speed", tuple(range(6))), (1.0,) * 6, WHEEL_MIRROR),
     Block("soc", "battery state of charge (0..1)", (1.0,), "", _soc, (1.0,)),
 )  # fmt: skip
 SENSED_SIZE = sum(b.size for b in SENSED_BLOCKS)  # 27: the entries observation noise applies to
@@ -207,9 +206,11 @@ class ObservationLayout:
         self.scale = np.concatenate([b.scale for b in self.blocks])
         edges = np.cumsum([0, *(b.size for b in self.blocks)]).tolist()
         self._slices = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
-        # (read, where) per block; an index for one entry (a scalar's store is the cheaper)
+        self._gather = _StateGather(self.blocks, self._slices)
+        # (read, where) per other block; an index for one entry (a scalar's store is cheaper)
         self._reads = [(b.read, w.start if b.size == 1 else w)
-                       for b, w in zip(self.blocks, self._slices, strict=True)]  # fmt: skip
+                       for b, w in zip(self.blocks, self._slices, strict=True)
+                       if not isinstance(b.read, StateEntries)]  # fmt: skip
         self.action_swap = np.array(action.swap)
         self._raw = np.empty(self.size)  # the quantities before scaling
 
@@ -223,6 +224,7 @@ class ObservationLayout:
         scale, the sensed ones plus Gaussian noise of ``std`` (drawn from ``noise``, if given),
         clipped to +-:data:`OBSERVATION_LIMIT`."""
         raw = self._raw  # (every entry is written again: the result is a new array)
+        self._gather(env.sim.state, raw)
         for read, where in self._reads:
             raw[where] = read(env)
         obs = np.empty(self.size, dtype=np.float32)
@@ -243,6 +245,42 @@ class ObservationLayout:
             perm.extend(where.start + i for i in local)
         sign = np.concatenate([b.mirror for b in self.blocks])
         return np.array(perm), sign, self.action_swap.copy()
+
+
+class _StateGather:
+    """The :class:`StateEntries` reads of ``blocks`` (at ``slices`` of the observation) in one
+    compiled call: entry ``source[k]`` of the state array ``which[k]`` to ``target[k]``."""
+
+    def __init__(self, blocks: Iterable[Block], slices: Iterable[slice]) -> None:
+        reads = [(b.read, w) for b, w in zip(blocks, slices, strict=True)
+                 if isinstance(b.read, StateEntries)]  # fmt: skip
+        fields = list(dict.fromkeys(read.field for read, _ in reads))
+        self._arrays = attrgetter(*fields) if fields else None
+        self._one = len(fields) == 1  # (attrgetter of one name gives the array, not a tuple)
+        entries = [(fields.index(read.field), i, where.start + j)
+                   for read, where in reads for j, i in enumerate(read.index)]  # fmt: skip
+        self.which, self.source, self.target = (
+            np.array([e[n] for e in entries], dtype=np.int64) for n in range(3)
+        )
+
+    def __call__(self, state: Any, out: np.ndarray) -> None:
+        """Write the entries of the VehicleState ``state`` (its arrays float64 vectors, as the
+        simulator builds them) into ``out``."""
+        if self._arrays is None:
+            return
+        arrays = self._arrays(state)
+        _GATHER.call((arrays,) if self._one else arrays, self.which, self.source, self.target,
+                     out)  # fmt: skip
+
+
+@kernel
+def _gather(arrays, which, source, target, out):
+    """``out[target[k]] = arrays[which[k]][source[k]]`` for every k."""
+    for k in range(target.shape[0]):
+        out[target[k]] = arrays[which[k]][source[k]]
+
+
+_GATHER = Direct(_gather)  # (a VehicleState's vectors, the gather's int64 indices)
 
 
 @kernel
