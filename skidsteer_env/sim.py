@@ -78,7 +78,7 @@ class VehicleState:
     @property
     def speed(self) -> float:
         """Forward speed of the CG, m/s."""
-        return float(self.velocity_body[0])
+        return self.velocity_body.item(0)
 
     @functools.cached_property
     def accel_body(self) -> np.ndarray:

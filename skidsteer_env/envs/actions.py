@@ -83,12 +83,13 @@ def _clipped(a, out):
 
 _CLIPPED = Direct(_clipped)  # (contiguous float32 vectors: checked above)
 _EACH_WHEEL = np.arange(WHEELS.count)
+_F32 = np.dtype(np.float32)
 
 
 def _scaled(a: np.ndarray, scale: float, entry: np.ndarray) -> np.ndarray:
     """``(a.astype(float) * scale)[entry]`` (float64 (len(entry),)) of the checked action ``a``:
     the torque of each wheel from the entry of ``a`` it takes."""
-    if a.dtype != np.float32 or a.ndim != 1 or not a.flags.c_contiguous:
+    if a.dtype is not _F32 or a.ndim != 1 or not a.flags.c_contiguous:
         return (a.astype(float) * scale)[entry]  # (not as checked: the kernel's types only)
     out = np.empty(entry.shape[0])
     _SCALED.call(a, float(scale), entry, out)

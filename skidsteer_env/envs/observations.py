@@ -76,9 +76,9 @@ def _look_ahead(env: Any) -> np.ndarray:
     (10,), x and y of each point, m."""
     st = env.sim.state
     position = st.position
-    rel = env.path.points_from(env.task.errors.s, LOOKAHEAD, float(position[0]),
-                               float(position[1]))  # fmt: skip
-    yaw = float(st.rpy[2])
+    x, y, _ = position.tolist()
+    rel = env.path.points_from(env.task.errors.s, LOOKAHEAD, x, y)
+    yaw = st.rpy.item(2)
     out = np.empty(2 * rel.shape[0])
     _TO_BODY.call(rel, math.cos(yaw), math.sin(yaw), out)
     return out

@@ -99,9 +99,10 @@ class CourseTask:
     def locate(self, state: Any) -> None:
         """Locate the vehicle ``state`` on the path: the errors and the speed target there."""
         e, position = self.navigator.errors, state.position
-        proj = self.navigator.locate(float(position[0]), float(position[1]))
+        x, y, _ = position.tolist()
+        proj = self.navigator.locate(x, y)
         e.s, e.cross_track = proj.s, proj.lateral
-        e.heading = wrap_angle(float(state.rpy[2]) - proj.heading)
+        e.heading = wrap_angle(state.rpy.item(2) - proj.heading)
         e.speed_target = self.speed_target
 
     def step(self, sim: Any, action: np.ndarray, previous: np.ndarray, dt: float) -> StepOutcome:
@@ -121,7 +122,7 @@ class CourseTask:
         gained = s - self._s_prev
         change = squared_change(action, previous)
         m = StepMeasures(gained, target * dt, abs(e.cross_track), abs(e.heading), energy_j,
-                         float(rpy[0]), float(rpy[1]), change)  # fmt: skip
+                         rpy.item(0), rpy.item(1), change)  # fmt: skip
         self._s_prev = s
         self._integrate(gained, dt, target, e.cross_track)
         monitor = self.monitor
@@ -137,15 +138,15 @@ class CourseTask:
         and the lateral error ``lateral`` m to the error integrals (speed error, m/s x s;
         lateral error, m x s), each clamped to +-its limit."""
         (speed_limit, lateral_limit), integrals = INTEGRAL_LIMITS, self.integrals
-        speed = float(integrals[0]) + (target - gained / dt) * dt
-        lateral = float(integrals[1]) + lateral * dt
+        speed = integrals.item(0) + (target - gained / dt) * dt
+        lateral = integrals.item(1) + lateral * dt
         integrals[0] = min(max(speed, -speed_limit), speed_limit)
         integrals[1] = min(max(lateral, -lateral_limit), lateral_limit)
 
     def info(self, state: Any, terms: dict[str, float], reason: str | None, time_s: float,
              course: str | None) -> dict[str, Any]:  # fmt: skip
         """The step's ``info`` (the environment's docstring) for the vehicle ``state``."""
-        e = self.errors
+        e, (roll, pitch, _) = self.errors, state.rpy.tolist()
         return {
             "reward_terms": terms,
             "outcome": reason,
@@ -155,8 +156,8 @@ class CourseTask:
             "heading_error_rad": e.heading,
             "speed_m_s": state.speed,
             "target_speed_m_s": self.speed_target,
-            "roll_deg": math.degrees(state.rpy[0]),
-            "pitch_deg": math.degrees(state.rpy[1]),
+            "roll_deg": math.degrees(roll),
+            "pitch_deg": math.degrees(pitch),
             "bus_energy_kwh": self.bus_energy_j / 3.6e6,
             "time_s": time_s,
             "course": course,

@@ -104,8 +104,8 @@ class RunMonitor:
         if err.s >= self.target - 0.5:
             self.reason, self.completed = "completed", True
             return True
-        rpy = st.rpy
-        roll, pitch = abs(math.degrees(rpy[0])), abs(math.degrees(rpy[1]))
+        roll, pitch, _ = st.rpy.tolist()
+        roll, pitch = abs(math.degrees(roll)), abs(math.degrees(pitch))
         if roll > ROLLOVER_DEG or pitch > ROLLOVER_DEG:
             self.reason = "rollover"
             return True
