@@ -174,3 +174,23 @@ def test_the_squared_action_change_is_numpys_float32_sum(size):
         assert np.float64(squared_change(a, b)).tobytes() == np.float64(expected).tobytes()
     twice = np.repeat(a, 2)[::2]  # a strided view takes numpy's path
     assert squared_change(twice, a) == 0.0
+
+
+def test_the_reward_gives_each_term_its_own_weight():
+    """The reward's one compiled call gives every term what the term's Python function of its
+    name gives with the weight of its name, to the last bit (signed zeros too), in the order
+    of REWARD_TERMS."""
+    rng = np.random.default_rng(3)
+    names = list(rewards.TERMS)
+    weights = RewardWeights(**{n: float(k + 1) for k, n in enumerate(names)})
+    reward = rewards.Reward(weights)
+    for _ in range(300):
+        values = rng.uniform(-1.0, 1.0, 8) * rng.choice([0.0, -0.0, 1.0], 8, p=[0.1, 0.1, 0.8])
+        m = rewards.StepMeasures(*values.tolist())
+        m = m._replace(planned=abs(m.planned) + 0.1, roll=4.0 * m.roll)
+        terms = reward(m, "completed")
+        assert list(terms) == list(rewards.REWARD_TERMS)
+        for k, n in enumerate(names):
+            expected = rewards.TERMS[n].py_func(k + 1.0, m)
+            assert np.float64(terms[n]).tobytes() == np.float64(expected).tobytes(), (n, m)
+        assert terms["terminal"] == weights.terminal

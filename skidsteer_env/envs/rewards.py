@@ -7,6 +7,9 @@ Progress beyond the speed target earns nothing: the target is the task, not a fl
 fraction (the distance gained over speed target x step time, at most 1) also charges the lateral
 error per metre in ``cross_track_per_metre``: charged so, the lateral error sums to the same
 over a stretch at any speed under the target.
+
+The terms are compiled (numba): :class:`Reward` computes all nine in one call
+(:func:`_weighted_terms`); each stays callable from Python, ``term(w, m)``.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from typing import Any, NamedTuple
+
+from skidsteer_env.kernel import Direct, kernel
 
 ATTITUDE_FREE_RAD = math.radians(15.0)  # roll or pitch the attitude term lets pass
 
@@ -33,50 +38,65 @@ class StepMeasures(NamedTuple):
     @property
     def fraction(self) -> float:
         """Distance gained over ``planned``, at most 1 (negative going back)."""
-        return min(self.gained, self.planned) / self.planned
+        return fraction(self)
 
 
+@kernel
+def fraction(m: StepMeasures) -> float:
+    """Distance gained over ``planned``, at most 1 (negative going back)."""
+    return min(m.gained, m.planned) / m.planned
+
+
+@kernel
 def progress(w: float, m: StepMeasures) -> float:
     """w x the distance gained / (speed target x step time), at most w."""
-    return w * m.fraction
+    return w * fraction(m)
 
 
+@kernel
 def cross_track(w: float, m: StepMeasures) -> float:
     """-w x abs(lateral error) / 1 m."""
     return -w * m.cross_track
 
 
+@kernel
 def cross_track_per_metre(w: float, m: StepMeasures) -> float:
     """-w x abs(lateral error) / 1 m x (progress's fraction, if positive)."""
-    return -w * m.cross_track * max(m.fraction, 0.0)
+    return -w * m.cross_track * max(fraction(m), 0.0)
 
 
+@kernel
 def heading(w: float, m: StepMeasures) -> float:
     """-w x abs(heading error) / 1 rad."""
     return -w * m.heading
 
 
+@kernel
 def energy(w: float, m: StepMeasures) -> float:
     """-w x the electrical energy drawn from the bus this step / 100 kJ."""
     return -w * m.energy_j / 1e5
 
 
+@kernel
 def attitude(w: float, m: StepMeasures) -> float:
     """-w x (roll and pitch beyond 15 deg, in rad)."""
     free = ATTITUDE_FREE_RAD
     return -w * (max(abs(m.roll) - free, 0) + max(abs(m.pitch) - free, 0))
 
 
+@kernel
 def action_rate(w: float, m: StepMeasures) -> float:
     """-w x the squared change of the action."""
     return -w * m.action_change
 
 
+@kernel
 def overspeed(w: float, m: StepMeasures) -> float:
     """-w x (speed along the path over the speed target) / speed target, 0 at or under it."""
     return -w * max(m.gained - m.planned, 0.0) / m.planned
 
 
+@kernel
 def underspeed(w: float, m: StepMeasures) -> float:
     """-w x (speed target less the speed along the path) / speed target, 0 at or over it."""
     return -w * max(m.planned - m.gained, 0.0) / m.planned
@@ -98,18 +118,29 @@ TERMS: dict[str, Callable[[float, StepMeasures], float]] = {
 REWARD_TERMS = (*TERMS, "terminal")  # the keys of info["reward_terms"], in order
 
 
+@kernel
+def _weighted_terms(w: tuple, m: StepMeasures) -> tuple:
+    """Every term of :data:`TERMS`, in its order, with the weights ``w`` (in the same order)."""
+    return (progress(w[0], m), cross_track(w[1], m), cross_track_per_metre(w[2], m),
+            heading(w[3], m), energy(w[4], m), attitude(w[5], m), action_rate(w[6], m),
+            overspeed(w[7], m), underspeed(w[8], m))  # fmt: skip
+
+
+_WEIGHTED_TERMS = Direct(_weighted_terms)  # (nine float weights, StepMeasures of numbers)
+
+
 class Reward:
     """The reward terms with ``weights`` (a :class:`~skidsteer_env.envs.options.RewardWeights`):
     each term's weight is the field of its name."""
 
     def __init__(self, weights: Any) -> None:
         self.weights = weights
-        self._weighted = [(name, term, getattr(weights, name)) for name, term in TERMS.items()]
+        self._weights = tuple(float(getattr(weights, name)) for name in TERMS)
 
     def __call__(self, m: StepMeasures, outcome: str | None) -> dict[str, float]:
         """Every term of a step with the measures ``m`` that ended with ``outcome`` (None: it
         goes on, or the time limit truncates it)."""
-        terms = {name: term(w, m) for name, term, w in self._weighted}
+        terms = dict(zip(TERMS, _WEIGHTED_TERMS.call(self._weights, m), strict=True))
         terms["terminal"] = terminal(self.weights.terminal, outcome)
         return terms
 
