@@ -55,7 +55,10 @@ def test_the_look_ahead_and_the_windowed_projection_agree_with_the_plain_ones():
     ahead = np.array([5.0, 10.0, 15.0, 20.0, 25.0])
     for s, x, y in ((0.0, 0.5, -0.3), (28.0, 27.0, 1.0), (path.length - 7.0, 3.0, 4.0)):
         expected = path.points_at(s + ahead) - np.array([x, y])
-        assert np.array_equal(path.points_from(s, ahead, x, y), expected)
+        assert np.array_equal(path.points_in_frame(s, ahead, x, y, 0.0), expected.ravel())
+        turned = expected @ np.array([[0.0, -1.0], [1.0, 0.0]])  # a frame facing +y
+        in_frame = path.points_in_frame(s, ahead, x, y, 0.5 * math.pi)
+        np.testing.assert_allclose(in_frame, turned.ravel(), rtol=0.0, atol=1e-12)
         point = path.points_at(np.array([s]))[0] + [0.2, -0.1]
         near, full = path.project(*point, s_hint=s), path.project(*point)
         assert (near.s, near.lateral, near.index) == (full.s, full.lateral, full.index)

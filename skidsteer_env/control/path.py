@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from skidsteer_env.kernel import Direct, kernel
+from skidsteer_env.kernel import Direct, fma, kernel
 from skidsteer_env.lookup import cell, interp
 
 SEARCH_BACK_M = 10.0
@@ -56,7 +56,7 @@ class Path:
             self.speeds: np.ndarray | None = sp
         else:
             self.speeds = None
-        self._ahead: np.ndarray | None = None  # a look-ahead array checked for _FROM
+        self._ahead: np.ndarray | None = None  # a look-ahead array checked for _IN_FRAME
 
     def points_at(self, s: np.ndarray) -> np.ndarray:
         """Positions (N, 2) at arc lengths ``s`` (N,) (clamped to the path)."""
@@ -65,17 +65,20 @@ class Path:
         _points_at(self.points, self.seg_dir, self.s, s, out)
         return out
 
-    def points_from(self, s: float, ahead: np.ndarray, x: float, y: float) -> np.ndarray:
-        """Positions (N, 2) at arc lengths ``s + ahead`` (m, ``ahead`` (N,); clamped to the
-        path) less the point (``x``, ``y``) m: where they lie from there, world axes."""
-        out = np.empty((ahead.shape[0], 2))
-        args = (self.points, self.seg_dir, self.s, s, ahead, x, y, out)
+    def points_in_frame(self, s: float, ahead: np.ndarray, x: float, y: float,
+                        yaw: float) -> np.ndarray:  # fmt: skip
+        """The positions at arc lengths ``s + ahead`` (m, ``ahead`` (N,); clamped to the path)
+        in the frame at (``x``, ``y``) m turned by ``yaw`` rad (x along the heading, y to its
+        left): (2 N,), x and y of each point, m."""
+        out = np.empty(2 * ahead.shape[0])
+        args = (self.points, self.seg_dir, self.s, s, ahead, x, y, math.cos(yaw), math.sin(yaw),
+                out)  # fmt: skip
         if ahead is not self._ahead and _vector(ahead):
             self._ahead = ahead
         if ahead is self._ahead and _floats(s, x, y):
-            _FROM.call(*args)
+            _IN_FRAME.call(*args)
         else:
-            _points_from(*args)
+            _points_in_frame(*args)
         return out
 
     def point_at(self, s: float) -> np.ndarray:
@@ -121,13 +124,13 @@ class Path:
 
 
 def _floats(a: object, b: object, c: object) -> bool:
-    """All three Python floats (the scalar types of the :data:`_NEAR` and :data:`_FROM`
+    """All three Python floats (the scalar types of the :data:`_NEAR` and :data:`_IN_FRAME`
     calls)."""
     return type(a) is float and type(b) is float and type(c) is float
 
 
 def _vector(a: np.ndarray) -> bool:
-    """``a`` a contiguous float64 vector (the look-ahead type of the :data:`_FROM` calls)."""
+    """``a`` a contiguous float64 vector (the look-ahead type of the :data:`_IN_FRAME` calls)."""
     return (
         isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous
     )
@@ -189,13 +192,18 @@ def _points_at(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray, s: n
 
 
 @kernel
-def _points_from(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray, s: float,
-                 ahead: np.ndarray, x: float, y: float, out: np.ndarray) -> None:  # fmt: skip
-    """``out[k]``: the point at arc length ``s + ahead[k]`` less (x, y) (see points_from)."""
+def _points_in_frame(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray, s: float,
+                     ahead: np.ndarray, x: float, y: float, cos: float, sin: float,
+                     out: np.ndarray) -> None:  # fmt: skip
+    """``out[2 k], out[2 k + 1]``: the point at arc length ``s + ahead[k]`` less (x, y), in the
+    frame turned by the angle of (``cos``, ``sin``): the row vector times [[cos, -sin], [sin,
+    cos]], each entry summed as numpy's product of the two summed it through OpenBLAS (a fused
+    multiply-add onto the first product plus 0.0)."""
     for k in range(ahead.shape[0]):
         px, py = _point(points, seg_dir, s_axis, s + ahead[k])
-        out[k, 0] = px - x
-        out[k, 1] = py - y
+        dx, dy = px - x, py - y
+        out[2 * k] = fma(dy, sin, dx * cos + 0.0)
+        out[2 * k + 1] = fma(dy, cos, dx * -sin + 0.0)
 
 
 @kernel
@@ -213,5 +221,5 @@ def _point(points: np.ndarray, seg_dir: np.ndarray, s_axis: np.ndarray,
 # scalars and, for the look-ahead, a contiguous float64 vector (checked above); a speed profile
 # is float64 in C order as well.
 _NEAR = Direct(_closest_near)
-_FROM = Direct(_points_from)
+_IN_FRAME = Direct(_points_in_frame)
 _INTERP = Direct(interp)

@@ -21,7 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from skidsteer_env.envs.task import INTEGRAL_LIMITS
-from skidsteer_env.kernel import Direct, fma, kernel
+from skidsteer_env.kernel import Direct, kernel
 from skidsteer_env.wheels import WHEELS
 
 LOOKAHEAD_M = (5.0, 10.0, 15.0, 20.0, 25.0)  # the look-ahead points along the path, m
@@ -75,29 +75,8 @@ def _look_ahead(env: Any) -> np.ndarray:
     """The path at :data:`LOOKAHEAD_M` ahead of the vehicle's place on it, in the body frame:
     (10,), x and y of each point, m."""
     st = env.sim.state
-    position = st.position
-    x, y, _ = position.tolist()
-    rel = env.path.points_from(env.task.errors.s, LOOKAHEAD, x, y)
-    yaw = st.rpy.item(2)
-    out = np.empty(2 * rel.shape[0])
-    _TO_BODY.call(rel, math.cos(yaw), math.sin(yaw), out)
-    return out
-
-
-@kernel
-def _to_body(rel, cos, sin, out):
-    """``out`` (2 N,): the world-frame offsets ``rel`` (N, 2) m in the body frame of a vehicle
-    at yaw (``cos``, ``sin``), x and y of each: the row vectors times the world-to-body
-    rotation [[cos, -sin], [sin, cos]], each entry summed as the OpenBLAS kernels numpy's
-    product called sum it on the machines the environment's digests are pinned on (a fused
-    multiply-add onto the first product plus 0.0), now the same on every machine."""
-    for k in range(rel.shape[0]):
-        x, y = rel[k, 0], rel[k, 1]
-        out[2 * k] = fma(y, sin, x * cos + 0.0)
-        out[2 * k + 1] = fma(y, cos, x * -sin + 0.0)
-
-
-_TO_BODY = Direct(_to_body)  # (Path.points_from's arrays, float scalars)
+    x, y, _ = st.position.tolist()
+    return env.path.points_in_frame(env.task.errors.s, LOOKAHEAD, x, y, st.rpy.item(2))
 
 
 def _soc(env: Any) -> float:
