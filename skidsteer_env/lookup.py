@@ -21,7 +21,9 @@ their end values beyond their ends. ``n >= 2`` (a curve of one breakpoint may ca
 :func:`interval` for a finite ``x``: it is then below or above).
 
 The fraction is the one floating-point operation sequence above; the tables' results depend on it
-to the last bit (the simulator's trajectories are pinned).
+to the last bit (the simulator's trajectories are pinned). :func:`interp` is numpy's
+``np.interp`` of one point on the same search, to the last bit (numpy's own sequence: a speed
+profile read every control step keeps the value it had).
 """
 
 from __future__ import annotations
