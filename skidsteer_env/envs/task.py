@@ -167,8 +167,8 @@ class CourseTask:
 def squared_change(action: np.ndarray, previous: np.ndarray) -> float:
     """The sum of the squared changes from the action ``previous`` to ``action`` (float32
     (size,) each, as the policy gave them): ``np.add.reduce((action - previous) ** 2)`` in
-    float32, to the last bit (numpy sums fewer than 8 entries in order; more it sums
-    pairwise, and gets them itself)."""
+    float32, to the last bit. numpy sums fewer than 8 entries in order, as the kernel does;
+    longer vectors, which numpy sums pairwise, are left to numpy."""
     if _small_f32(action) and _small_f32(previous):
         return _SQUARED_CHANGE.call(action, previous)
     return float(np.add.reduce((action - previous) ** 2))
