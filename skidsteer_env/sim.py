@@ -671,11 +671,12 @@ class Simulator(SignalRecording, HoldsWorld):
             pb.getLinkState, pb.stepSimulation,
         )  # fmt: skip
         step, push = core.step, loads.push
+        # (nothing in the loop reads the clock or the kept answers: they are stored after it)
+        time, velocity = self.time, self._velocity
         for _ in range(n):
             # (the reads of _pybullet_read, and the state's velocities kept as it keeps them)
-            self._pose = pose = base_pose(body, cid)
-            self._prev_velocity = self._velocity
-            self._velocity = velocity = base_velocity(body, cid)
+            pose = base_pose(body, cid)
+            previous, velocity = velocity, base_velocity(body, cid)
             joints = joint_states(body, joint_ids, cid)
             link_state(body, wheel, 0, 1, cid)  # computeForwardKinematics=1
             close = ledger.open
@@ -687,10 +688,11 @@ class Simulator(SignalRecording, HoldsWorld):
             push()
             ledger.open = True
             step_simulation(cid)
-            self._stepped = True
-            self.time += dt
-            st.time = self.time
-            self.substeps += 1
+            time += dt
+        self._pose, self._prev_velocity, self._velocity = pose, previous, velocity
+        self.time = st.time = time
+        self.substeps += n
+        self._stepped = True
 
     def _element_substep(self) -> None:
         """A substep where Python comes between PyBullet's answers and the force elements (an
