@@ -24,6 +24,7 @@ import numpy as np
 from skidsteer_env.control.path import wrap_angle
 from skidsteer_env.envs.task import INTEGRAL_LIMITS
 from skidsteer_env.frames import rotation_from_rpy
+from skidsteer_env.kernel import Direct, kernel
 from skidsteer_env.wheels import WHEELS
 
 LOOKAHEAD_M = (5.0, 10.0, 15.0, 20.0, 25.0)  # the look-ahead points along the path, m
@@ -59,33 +60,26 @@ class Block:
         return len(self.scale)
 
 
-def _yaw_rate(env: Any) -> float:
-    return env.sim.state.omega_body[2]
+@dataclass(frozen=True)
+class StateEntries:
+    """A block's read of the vehicle's state (``env.sim.state``, a VehicleState): the entries
+    ``index`` of its array ``field``. :class:`ObservationLayout` gathers all such reads of an
+    observation in one compiled call."""
 
+    field: str
+    index: tuple[int, ...]
 
-def _velocity(env: Any) -> np.ndarray:
-    return env.sim.state.velocity_body[:2]  # forward, left
-
-
-def _attitude(env: Any) -> np.ndarray:
-    return env.sim.state.rpy[:2]  # roll, pitch
-
-
-def _attitude_rate(env: Any) -> np.ndarray:
-    return env.sim.state.omega_body[:2]  # roll rate, pitch rate
+    def __call__(self, env: Any) -> Any:
+        values = getattr(env.sim.state, self.field)
+        return values[self.index[0]] if len(self.index) == 1 else values[list(self.index)]
 
 
 def _look_ahead(env: Any) -> np.ndarray:
     """The path at :data:`LOOKAHEAD_M` ahead of the vehicle's place on it, in the body frame:
     (10,), x and y of each point, m."""
     st = env.sim.state
-    position = st.position
-    rel = env.path.points_from(env.task.errors.s, LOOKAHEAD, float(position[0]),
-                               float(position[1]))  # fmt: skip
-    yaw = float(st.rpy[2])
-    cos, sin = math.cos(yaw), math.sin(yaw)
-    rotation = np.array([[cos, -sin], [sin, cos]])  # world to body, for row vectors on its left
-    return (rel @ rotation).ravel()
+    x, y, _ = st.position.tolist()
+    return env.path.points_in_frame(env.task.errors.s, LOOKAHEAD, x, y, st.rpy.item(2))
 
 
 def _soc(env: Any) -> float:
@@ -98,12 +92,13 @@ def _speed_ahead(env: Any) -> np.ndarray:
 
 
 SENSED_BLOCKS: tuple[Block, ...] = (
-    Block("velocity", "body-frame velocity forward, left", (25.0, 5.0), "m/s", _velocity,
-          (1.0, -1.0)),
-    Block("yaw_rate", "yaw rate", (1.0,), "rad/s", _yaw_rate, (-1.0,)),
-    Block("attitude", "roll, pitch", (0.5, 0.5), "rad", _attitude, (-1.0, 1.0)),
-    Block("attitude_rate", "roll rate, pitch rate", (1.0, 1.0), "rad/s", _attitude_rate,
+    Block("velocity", "body-frame velocity forward, left", (25.0, 5.0), "m/s",
+          StateEntries("velocity_body", (0, 1)), (1.0, -1.0)),
+    Block("yaw_rate", "yaw rate", (1.0,), "rad/s", StateEntries("omega_body", (2,)), (-1.0,)),
+    Block("attitude", "roll, pitch", (0.5, 0.5), "rad", StateEntries("rpy", (0, 1)),
           (-1.0, 1.0)),
+    Block("attitude_rate", "roll rate, pitch rate", (1.0, 1.0), "rad/s",
+          StateEntries("omega_body", (0, 1)), (-1.0, 1.0)),
     Block("cross_track", "lateral error (+ left of the path)", (5.0,), "m",
           attrgetter("task.errors.cross_track"), (-1.0,)),
     Block("heading_error", "heading error", (math.pi,), "rad",
@@ -113,7 +108,7 @@ SENSED_BLOCKS: tuple[Block, ...] = (
     Block("speed_target", "speed target where the vehicle is", (25.0,), "m/s",
           attrgetter("task.speed_target"), (1.0,)),
     Block("wheel_speeds", "wheel speeds LF..RR", (60.0,) * 6, "rad/s",
-          attrgetter("sim.state.wheel_speed"), (1.0,) * 6, WHEEL_MIRROR),
+          StateEntries("wheel_speed", tuple(range(6))), (1.0,) * 6, WHEEL_MIRROR),
     Block("soc", "battery state of charge (0..1)", (1.0,), "", _soc, (1.0,)),
 )  # fmt: skip
 SENSED_SIZE = sum(b.size for b in SENSED_BLOCKS)  # 27: the entries observation noise applies to
@@ -205,10 +200,14 @@ class ObservationLayout:
         self.scale = np.concatenate([b.scale for b in self.blocks])
         edges = np.cumsum([0, *(b.size for b in self.blocks)]).tolist()
         self._slices = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
-        # (read, where) per block; an index for one entry (a scalar's store is the cheaper)
-        self._reads = [(b.read, w.start if b.size == 1 else w)
-                       for b, w in zip(self.blocks, self._slices, strict=True)]  # fmt: skip
+        self._gather = _StateGather(self.blocks, self._slices)
+        # (read, where) per other block; an index for one entry (a scalar's store is cheaper)
+        others = [(b, w) for b, w in zip(self.blocks, self._slices, strict=True)
+                  if not isinstance(b.read, StateEntries)]  # fmt: skip
+        self._reads = [(b.read, w.start if b.size == 1 else w) for b, w in others]
+        self._sensed_reads = sum(b.sensed for b, _ in others)  # the leading ones of _reads
         self.action_swap = np.array(action.swap)
+        self._raw = np.empty(self.size)  # the quantities before scaling
 
     @property
     def structure(self) -> dict[str, int]:
@@ -222,15 +221,23 @@ class ObservationLayout:
         scale, the sensed ones plus Gaussian noise of ``std`` (drawn from ``noise``, if given)
         or, with ``sensed``, read from it instead (an :class:`EstimatedView`), clipped to
         +-:data:`OBSERVATION_LIMIT`."""
-        raw = np.empty(self.size)
-        for i, (read, where) in enumerate(self._reads):
-            raw[where] = read(env if sensed is None or i >= len(SENSED_BLOCKS) else sensed)
-        obs = np.divide(raw, self.scale, out=raw)
-        if noise is not None:
-            obs[:SENSED_SIZE] += noise.normal(0.0, std, SENSED_SIZE)
-        # np.clip's values for a fraction of its call (its Python dispatch)
-        np.minimum(np.maximum(obs, -OBSERVATION_LIMIT, out=obs), OBSERVATION_LIMIT, out=obs)
-        return obs.astype(np.float32)
+        raw = self._raw  # (every entry is written again: the result is a new array)
+        if sensed is None:
+            self._gather(env.sim.state, raw)
+            for read, where in self._reads:
+                raw[where] = read(env)
+        else:
+            self._gather(sensed.sim.state, raw)  # (the estimate's arrays: fresh float64)
+            for k, (read, where) in enumerate(self._reads):
+                raw[where] = read(sensed if k < self._sensed_reads else env)
+        obs = np.empty(self.size, dtype=np.float32)
+        if noise is None:
+            _SCALED.call(raw, self.scale, OBSERVATION_LIMIT, obs)
+            return obs
+        scaled = np.divide(raw, self.scale)
+        scaled[:SENSED_SIZE] += noise.normal(0.0, std, SENSED_SIZE)
+        _clipped(scaled, OBSERVATION_LIMIT, obs)
+        return obs
 
     def mirror_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(perm, sign, action_perm)``: the mirror image of an observation is
@@ -241,6 +248,71 @@ class ObservationLayout:
             perm.extend(where.start + i for i in local)
         sign = np.concatenate([b.mirror for b in self.blocks])
         return np.array(perm), sign, self.action_swap.copy()
+
+
+class _StateGather:
+    """The :class:`StateEntries` reads of ``blocks`` (at ``slices`` of the observation) in one
+    compiled call: entry ``source[k]`` of the state array ``which[k]`` to ``target[k]``."""
+
+    def __init__(self, blocks: Iterable[Block], slices: Iterable[slice]) -> None:
+        reads = [(b.read, w) for b, w in zip(blocks, slices, strict=True)
+                 if isinstance(b.read, StateEntries)]  # fmt: skip
+        fields = list(dict.fromkeys(read.field for read, _ in reads))
+        self._arrays = attrgetter(*fields) if fields else None
+        self._one = len(fields) == 1  # (attrgetter of one name gives the array, not a tuple)
+        entries = [(fields.index(read.field), i, where.start + j)
+                   for read, where in reads for j, i in enumerate(read.index)]  # fmt: skip
+        self.which, self.source, self.target = (
+            np.array([e[n] for e in entries], dtype=np.int64) for n in range(3)
+        )
+
+    def __call__(self, state: Any, out: np.ndarray) -> None:
+        """Write the entries of the VehicleState ``state`` (its arrays float64 vectors, as the
+        simulator builds them) into ``out``."""
+        if self._arrays is None:
+            return
+        arrays = self._arrays(state)
+        _GATHER.call((arrays,) if self._one else arrays, self.which, self.source, self.target,
+                     out)  # fmt: skip
+
+
+@kernel
+def _gather(arrays, which, source, target, out):
+    """``out[target[k]] = arrays[which[k]][source[k]]`` for every k."""
+    for k in range(target.shape[0]):
+        out[target[k]] = arrays[which[k]][source[k]]
+
+
+_GATHER = Direct(_gather)  # (a VehicleState's vectors, the gather's int64 indices)
+
+
+@kernel
+def _clipped(values, limit, out):
+    """``out`` (float32): ``values`` clipped to +-``limit``, as ``np.minimum(np.maximum(values,
+    -limit), limit).astype(np.float32)`` gives them (NaN stays NaN, -0.0 stays -0.0)."""
+    for i in range(values.shape[0]):
+        out[i] = _clip(values[i], limit)
+
+
+@kernel
+def _scaled(raw, scale, limit, out):
+    """``out`` (float32): ``raw / scale`` entry by entry, clipped to +-``limit`` (see
+    :func:`_clipped`)."""
+    for i in range(raw.shape[0]):
+        out[i] = _clip(raw[i] / scale[i], limit)
+
+
+@kernel
+def _clip(v, limit):
+    """``v`` within +-``limit``; NaN stays NaN (as numpy's maximum and minimum give it)."""
+    if v < -limit:
+        return -limit
+    if v > limit:
+        return limit
+    return v
+
+
+_SCALED = Direct(_scaled)  # (a layout's own float64 arrays and a new float32 one)
 
 
 def table(blocks: Iterable[Block], start: int | None = 0) -> str:

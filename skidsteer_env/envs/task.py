@@ -22,6 +22,7 @@ from skidsteer_env.control.navigator import Navigator, TrackingErrors
 from skidsteer_env.control.path import Path, wrap_angle
 from skidsteer_env.envs.rewards import Reward, StepMeasures
 from skidsteer_env.health import state_problem
+from skidsteer_env.kernel import Direct, kernel
 from skidsteer_env.scenarios.course_run import RunMonitor
 
 NUMERICAL_FAILURE = "numerical failure"
@@ -97,10 +98,11 @@ class CourseTask:
 
     def locate(self, state: Any) -> None:
         """Locate the vehicle ``state`` on the path: the errors and the speed target there."""
-        e, position = self.errors, state.position
-        proj = self.navigator.locate(float(position[0]), float(position[1]))
+        e, position = self.navigator.errors, state.position
+        x, y, _ = position.tolist()
+        proj = self.navigator.locate(x, y)
         e.s, e.cross_track = proj.s, proj.lateral
-        e.heading = wrap_angle(float(state.rpy[2]) - proj.heading)
+        e.heading = wrap_angle(state.rpy.item(2) - proj.heading)
         e.speed_target = self.speed_target
 
     def step(self, sim: Any, action: np.ndarray, previous: np.ndarray, dt: float) -> StepOutcome:
@@ -111,35 +113,40 @@ class CourseTask:
             terms = self.reward.failure()
             return StepOutcome(terms, float(terms["terminal"]), True, False, NUMERICAL_FAILURE,
                                problem)  # fmt: skip
-        bus = sim.power.bus_power_w if sim.power is not None else 0.0
-        energy_j = max(bus, 0.0) * dt
+        power, st = sim.power, sim.state
+        energy_j = max(power.bus_power_w if power is not None else 0.0, 0.0) * dt
         self.bus_energy_j += energy_j
-        self.locate(sim.state)
-        e, st = self.errors, sim.state
-        gained = e.s - self._s_prev
-        change = float(np.add.reduce((action - previous) ** 2))
-        m = StepMeasures(gained, self.speed_target * dt, abs(e.cross_track), abs(e.heading),
-                         energy_j, float(st.rpy[0]), float(st.rpy[1]), change)  # fmt: skip
-        self._s_prev = e.s
-        self._integrate(gained, dt)
-        ended = self.monitor(sim)
-        truncated = ended and self.monitor.reason == TIME_LIMIT
+        self.locate(st)
+        e = self.navigator.errors
+        s, rpy, target = e.s, st.rpy, e.speed_target  # (as locate left them)
+        gained = s - self._s_prev
+        change = squared_change(action, previous)
+        m = StepMeasures(gained, target * dt, abs(e.cross_track), abs(e.heading), energy_j,
+                         rpy.item(0), rpy.item(1), change)  # fmt: skip
+        self._s_prev = s
+        self._integrate(gained, dt, target, e.cross_track)
+        monitor = self.monitor
+        ended = monitor(sim)
+        truncated = ended and monitor.reason == TIME_LIMIT
         terminated = ended and not truncated
-        terms = self.reward(m, self.monitor.reason if terminated else None)
-        reason = self.monitor.reason if ended else None
+        terms = self.reward(m, monitor.reason if terminated else None)
+        reason = monitor.reason if ended else None
         return StepOutcome(terms, float(sum(terms.values())), terminated, truncated, reason)
 
-    def _integrate(self, gained: float, dt: float) -> None:
-        """Add a step of ``dt`` s that gained ``gained`` m to the error integrals (speed error,
-        m/s x s; lateral error, m x s), each clamped to +-its limit."""
-        errors = (self.speed_target - gained / dt, self.errors.cross_track)
-        for k, (error, limit) in enumerate(zip(errors, INTEGRAL_LIMITS, strict=True)):
-            self.integrals[k] = min(max(self.integrals[k] + error * dt, -limit), limit)
+    def _integrate(self, gained: float, dt: float, target: float, lateral: float) -> None:
+        """Add a step of ``dt`` s that gained ``gained`` m at the speed target ``target`` m/s
+        and the lateral error ``lateral`` m to the error integrals (speed error, m/s x s;
+        lateral error, m x s), each clamped to +-its limit."""
+        (speed_limit, lateral_limit), integrals = INTEGRAL_LIMITS, self.integrals
+        speed = integrals.item(0) + (target - gained / dt) * dt
+        lateral = integrals.item(1) + lateral * dt
+        integrals[0] = min(max(speed, -speed_limit), speed_limit)
+        integrals[1] = min(max(lateral, -lateral_limit), lateral_limit)
 
     def info(self, state: Any, terms: dict[str, float], reason: str | None, time_s: float,
              course: str | None) -> dict[str, Any]:  # fmt: skip
         """The step's ``info`` (the environment's docstring) for the vehicle ``state``."""
-        e = self.errors
+        e, (roll, pitch, _) = self.errors, state.rpy.tolist()
         return {
             "reward_terms": terms,
             "outcome": reason,
@@ -149,9 +156,38 @@ class CourseTask:
             "heading_error_rad": e.heading,
             "speed_m_s": state.speed,
             "target_speed_m_s": self.speed_target,
-            "roll_deg": math.degrees(state.rpy[0]),
-            "pitch_deg": math.degrees(state.rpy[1]),
+            "roll_deg": math.degrees(roll),
+            "pitch_deg": math.degrees(pitch),
             "bus_energy_kwh": self.bus_energy_j / 3.6e6,
             "time_s": time_s,
             "course": course,
         }
+
+
+def squared_change(action: np.ndarray, previous: np.ndarray) -> float:
+    """The sum of the squared changes from the action ``previous`` to ``action`` (float32
+    (size,) each, as the policy gave them): ``np.add.reduce((action - previous) ** 2)`` in
+    float32, to the last bit. numpy sums fewer than 8 entries in order, as the kernel does;
+    longer vectors, which numpy sums pairwise, are left to numpy."""
+    if _small_f32(action) and _small_f32(previous):
+        return _SQUARED_CHANGE.call(action, previous)
+    return float(np.add.reduce((action - previous) ** 2))
+
+
+@kernel
+def _squared_change(action, previous):
+    """:func:`squared_change` of two float32 vectors of fewer than 8 entries."""
+    total = np.float32(0.0)
+    for i in range(action.shape[0]):
+        d = action[i] - previous[i]
+        total += d * d
+    return total
+
+
+def _small_f32(a: np.ndarray) -> bool:
+    """``a`` a contiguous float32 vector of fewer than 8 entries (the type of the
+    :data:`_SQUARED_CHANGE` calls)."""
+    return a.dtype == np.float32 and a.ndim == 1 and a.shape[0] < 8 and a.flags.c_contiguous
+
+
+_SQUARED_CHANGE = Direct(_squared_change)  # (past numba's dispatch: the types are checked)
