@@ -19,9 +19,9 @@ class Floor(NamedTuple):
 
 FLOORS: tuple[Floor, ...] = (
     Floor("base", "errors, files, compiled kernels, worlds, recording, the wheel convention, "
-          "memory, the version, command-line value types, figures for reading",
-          ("errors", "io", "kernel", "lookup", "worlds", "recording", "wheels", "memory",
-           "version", "layers", "value_types", "formatting")),
+          "frames, memory, the version, command-line value types, figures for reading",
+          ("errors", "io", "kernel", "lookup", "worlds", "recording", "wheels", "frames",
+           "memory", "version", "layers", "value_types", "formatting")),
     Floor("config", "typed configuration: every section's schema and bounds", ("config",)),
     Floor("model", "the vehicle model: elements, multibody, tires, power, terrain, effects, the "
           "simulator that steps them, and the run-file format its commands are logged in",

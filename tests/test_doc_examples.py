@@ -115,6 +115,54 @@ def _table_rows(doc: str, name: str) -> tuple[int, int, dict[str, str]]:
     return start, end, rows
 
 
+SUITE = ROOT / "docs" / "bench-suite"  # the held-out suite's stored report
+SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure", "ppo_residual", "ppo_pure_mixed",
+                  "ppo_pure_noise", "ppo_pure_mpc", "mpc:tuned", "stanley:tuned",
+                  "navigator:tuned")  # fmt: skip
+SUITE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
+                 "paired difference from `mpc:tuned`", "cross-track RMS m")  # fmt: skip
+CONDITION_COLUMNS = ("policy", "nominal", "heavy", "slippery", "noisy")
+
+
+def _ci(value: float, low: float, high: float) -> str:
+    return f"{value:+.3f} [{low:+.3f}, {high:+.3f}]"
+
+
+def _suite_frame(name: str):
+    """A csv of the stored suite report, its policies by their short names."""
+    import pandas as pd
+
+    from skidsteer_env.bench.plots import label
+
+    frame = pd.read_csv(SUITE / name)
+    return frame.assign(policy=frame["policy"].map(label))
+
+
+def _suite_row(policy: str) -> str:
+    """docs/RL.md's held-out table: a policy's success rate, the composite's rliable estimates
+    over the 60 cases, its paired difference from the MPC and its cross-track RMS."""
+    agg = _suite_frame("aggregates.csv").query("policy == @policy and course == 'overall'")
+    est = {r.estimator: _ci(r.value, r.ci_low, r.ci_high) for r in agg.itertuples()}
+    cmp = _suite_frame("comparison.csv").query(
+        "policy == @policy and versus == 'mpc:tuned' and course == 'overall'"
+    )
+    paired = "-" if cmp.empty else _ci(*cmp[["delta", "delta_ci_low", "delta_ci_high"]].iloc[0])
+    rows = _suite_frame("bench.csv").query("policy == @policy")
+    done = rows[rows["success"] == 1.0]
+    cells = (policy, f"{rows['success'].mean():.2f}", est["iqm"], est["mean"],
+             est["optimality_gap"].replace("+", ""), paired,
+             f"{done['cross_track_rms_m'].mean():.3f}")  # fmt: skip
+    return "| " + " | ".join(cells) + " |"
+
+
+def _condition_row(policy: str) -> str:
+    """docs/RL.md's table by condition set: the composite less the navigator's, paired."""
+    frame = _suite_frame("conditions.csv").query("policy == @policy").set_index("conditions")
+    cells = [_ci(*frame.loc[c, ["delta", "delta_ci_low", "delta_ci_high"]])
+             for c in CONDITION_COLUMNS[1:]]  # fmt: skip
+    return "| " + " | ".join([policy, *cells]) + " |"
+
+
 TableSpec = tuple[str, tuple[str, ...], tuple[str, ...], tuple[str, ...], Callable[[str], str]]
 TABLES: dict[str, TableSpec] = {
     # name: (doc, columns, every row, the rows checked in the slow tier, the row maker)
@@ -124,6 +172,15 @@ TABLES: dict[str, TableSpec] = {
         COURSE_IDS,
         ("flat", "munson"),
         _course_row,
+    ),
+    # read from the stored report (whose episodes the stale check below drives again)
+    "suite-heldout": ("docs/RL.md", SUITE_COLUMNS, SUITE_POLICIES, SUITE_POLICIES, _suite_row),
+    "suite-conditions": (
+        "docs/RL.md",
+        CONDITION_COLUMNS,
+        SUITE_POLICIES,
+        SUITE_POLICIES,
+        _condition_row,
     ),
 }
 
