@@ -116,7 +116,8 @@ def _table_rows(doc: str, name: str) -> tuple[int, int, dict[str, str]]:
 
 
 SUITE = ROOT / "docs" / "bench-suite"  # the held-out suite's stored report
-SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure", "ppo_residual", "ppo_pure_mixed",
+SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure", "ppo_residual",
+                  "ppo_pure_mixed",
                   "ppo_pure_noise", "ppo_pure_mpc", "mpc:tuned", "stanley:tuned",
                   "navigator:tuned")  # fmt: skip
 SUITE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
