@@ -28,7 +28,6 @@ import numpy as np
 
 from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.config.trackers import MpcConfig, StanleyConfig
-from skidsteer_env.control.estimator import StateEstimator
 from skidsteer_env.control.mpc import LinearModelMPC
 from skidsteer_env.control.navigator import Navigator
 from skidsteer_env.control.stanley import Stanley
@@ -130,7 +129,6 @@ class NavigatorPolicy:
         self.true_state = true_state  # True: a teacher's view, past the sensors' noise
         self._nav: Navigator | None = None
         self._path = None
-        self._estimator: StateEstimator | None = None
 
     def _navigator(self) -> Navigator:
         env = self.env
@@ -138,7 +136,6 @@ class NavigatorPolicy:
             kind = _controller(self.config)
             self._nav = kind(env.path, env.sim.cfg, self.config, speed=env.target_speed)
             self._path = env.path
-            self._estimator = None
         return self._nav
 
     def predict(
@@ -172,9 +169,7 @@ class NavigatorPolicy:
         noise = env.sensor_noise
         if noise is None or not (self.config or NavigatorConfig()).state_estimator:
             return env.sensed_state
-        if self._estimator is None:
-            self._estimator = StateEstimator(noise)
-        return self._estimator.estimate(env.sensed_state)
+        return env.estimated_state
 
 
 def _controller(config: NavigatorConfig | None) -> type[Navigator]:

@@ -204,3 +204,23 @@ def test_the_filtered_observation_without_noise_is_the_plain_one():
         np.testing.assert_array_equal(a.step(action)[0], b.step(action)[0])
     with pytest.raises(ValueError, match="state_estimator"):
         gym.make(ENV_ID, course="flat", state_estimator="sometimes")
+
+
+def _tracker_positions(**options) -> np.ndarray:
+    """The navigator's positions over 120 noisy steps on an environment made with ``options``."""
+    env = gym.make(ENV_ID, course="procedural:4294967305:0.5:200", observation_noise=STD,
+                   **options)  # fmt: skip
+    policy = NavigatorPolicy(env, tracker_config("navigator"))
+    obs, _ = env.reset(seed=3)
+    positions = []
+    for _ in range(120):
+        obs = env.step(policy.predict(obs)[0])[0]
+        positions.append(env.unwrapped.sim.state.position.copy())
+    env.close()
+    return np.array(positions)
+
+
+def test_one_filter_per_episode_serves_the_observation_and_the_tracker_alike():
+    # the filtered observation asks for the estimate before the tracker does, every step: a
+    # second update of the same filter on the same reading would move the tracker's estimate
+    np.testing.assert_array_equal(_tracker_positions(state_estimator=True), _tracker_positions())

@@ -64,10 +64,11 @@ simulator and never see it. The same noise reaches the classical controllers: th
 inside the ``residual`` action and the trackers run as policies (``agents.NavigatorPolicy``)
 read ``sensed_state``, the vehicle state with noise of that std times each sensed block's scale,
 in physical units (position at the cross-track scale, 0.25 m for a std of 0.05; yaw at the
-heading error's), drawn from a stream of its own. ``sensor_noise`` gives those stds: a tracker
-run as a policy filters the sensed state with them (``control.estimator``, a Kalman filter);
-the residual's navigator reads it unfiltered. ``state_estimator=True`` puts the same filter in
-front of the observation: under noise, entries 0-26 are then read from the filtered state (its
+heading error's), drawn from a stream of its own. ``sensor_noise`` gives those stds and
+``estimated_state`` the sensed states through a Kalman filter told of them
+(``control.estimator``; one filter per episode, one update per step): a tracker run as a policy
+reads it, the residual's navigator the sensed state unfiltered. ``state_estimator=True`` puts the
+same estimate in front of the observation: under noise, entries 0-26 are then read from it (its
 place on the path found anew; the state of charge through a filter of its own) instead of
 carrying the noise raw.
 
@@ -238,8 +239,9 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self._sensed_rng: np.random.Generator | None = None
         self._noise_std = 0.0
         self._sensed: Any = None  # this step's sensed state, drawn when first asked for
-        self._estimator: StateEstimator | None = None  # with state_estimator under noise
-        self._soc_filter: RandomWalkFilter | None = None
+        self._estimator: StateEstimator | None = None  # under noise, made when first asked for
+        self._estimated: Any = None  # this step's estimate
+        self._soc_filter: RandomWalkFilter | None = None  # with state_estimator under noise
 
     def set_difficulty(self, high: float, low: float = 0.0) -> None:
         """Procedural courses draw their difficulty uniformly in [low, high] (both in [0, 1])
@@ -311,13 +313,13 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             draw = float(rng.uniform(0.0, 1.0))
             std += 0.0 if noise_free else draw * randomise.observation_noise
         self._noise_std = float(std)
-        self._noise_rng = self._sensed_rng = self._estimator = None
+        self._noise_rng = self._sensed_rng = self._estimator = self._soc_filter = None
+        self._estimated = None
         if std > 0.0:
             seed = int(rng.integers(0, 2**31 - 1))
             self._noise_rng = np.random.default_rng(seed)
             self._sensed_rng = np.random.default_rng([seed, 1])  # the controllers' own stream
             if cfg.state_estimator:
-                self._estimator = StateEstimator(sensor_std(std))
                 soc = self.sim.power.battery.soc if self.sim.power is not None else 1.0
                 self._soc_filter = RandomWalkFilter(np.array([soc]), np.array([std]), SOC_DRIFT)
         self.conditions["observation_noise"] = self._noise_std
@@ -428,6 +430,21 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         return self._sensed[1]
 
     @property
+    def estimated_state(self) -> Any:
+        """The vehicle's state as a Kalman filter of the sensed states gives it
+        (:class:`~skidsteer_env.control.estimator.StateEstimator`, told of ``sensor_noise``):
+        the simulator's without observation noise. One filter per episode, updated once per
+        step, whoever asks (the filtered observation, a tracker run as a policy)."""
+        if self._sensed_rng is None:
+            return self.sim.state
+        if self._estimated is None or self._estimated[0] is not self.sim.state:
+            if self._estimator is None:
+                self._estimator = StateEstimator(sensor_std(self._noise_std))
+            state = self.sim.state
+            self._estimated = (state, self._estimator.estimate(self.sensed_state))
+        return self._estimated[1]
+
+    @property
     def sensor_noise(self) -> dict[str, np.ndarray] | None:
         """This episode's sensor noise std by sensed block, in physical units
         (:func:`~skidsteer_env.envs.observations.sensor_std`), or None without noise: what a
@@ -446,9 +463,9 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
 
     def _observation(self) -> np.ndarray:
         """The observation (module docstring), float32 (n_obs,)."""
-        if self._estimator is None:
+        if self._soc_filter is None:  # no state_estimator option, or no noise
             return self.observation_layout.observe(self, self._noise_rng, self._noise_std)
-        state = self._estimator.estimate(self.sensed_state)
+        state = self.estimated_state
         soc = None
         if self.sim.power is not None:  # the gauge's noise, filtered as a slow random walk
             gauge = self.sim.power.battery.soc + self._noise_rng.normal(0.0, self._noise_std)
