@@ -1,9 +1,11 @@
 """``train.py``'s stable-baselines3 callbacks: the evaluation that keeps the training
-environment's observation statistics, the statistics saved beside each new best model, and a
-progress bar. Imported only once the ``train`` extra is known to be installed."""
+environment's observation statistics, the statistics saved beside each new best model, the
+selection of each new checkpoint on the benchmark's composite, and a progress bar. Imported
+only once the ``train`` extra is known to be installed."""
 
 from __future__ import annotations
 
+import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -39,6 +41,30 @@ class SaveBestStats(BaseCallback):
     def _on_step(self) -> bool:
         with atomic_path(self.out / "best_model_vecnormalize.pkl") as tmp:
             self.train_env.save(str(tmp))
+        return True
+
+
+class SelectOnComposite(BaseCallback):
+    """After each checkpoint (every ``every`` calls, as SB3's CheckpointCallback placed before
+    it), score the new checkpoint on ``suite``'s composite and keep the best of the run as
+    ``selected_model.zip`` (:mod:`skidsteer_env.bench.selection`). The scoring runs in a
+    process of its own (its own torch threads and PyBullet worlds); a failure is reported,
+    not raised: a long run goes on and ``skidsteer select RUN`` scores the checkpoint later."""
+
+    def __init__(self, out: Path, suite: str, every: int) -> None:
+        super().__init__()
+        self.out, self.suite, self.every = out, suite, every
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.every == 0:
+            checkpoint = self.out / "checkpoints" / f"rl_model_{self.num_timesteps}_steps.zip"
+            if checkpoint.is_file():
+                command = [sys.executable, "-m", "skidsteer_env.cli", "select", str(self.out),
+                           "--suite", self.suite, "--model", str(checkpoint)]  # fmt: skip
+                done = subprocess.run(command, capture_output=True, text=True)
+                if done.returncode != 0:
+                    print(f"selection of {checkpoint.name} failed ({done.returncode}): "
+                          f"{done.stderr.strip()[-500:]}", file=sys.stderr)  # fmt: skip
         return True
 
 

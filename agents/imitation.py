@@ -49,7 +49,7 @@ import gymnasium as gym
 import numpy as np
 from pydantic import Field, StrictBool, field_validator
 
-from agents.policies import NavigatorPolicy, SB3Policy, is_tracker, tracker_config
+from agents.policies import NavigatorPolicy, SB3Policy, is_tracker, model_config, tracker_config
 from agents.settings import TrainSection
 from skidsteer_env.config.checked import Number, Whole, number_field, whole_field
 from skidsteer_env.envs.course_following import OBS_SIZE
@@ -64,15 +64,15 @@ EXPERTS = (
 
 
 def residual_scale(path: str, key: str = "imitation.expert") -> float:
-    """The ``residual_scale`` of a saved residual model, read from the ``config.yaml`` beside
-    it (a ConfigError naming ``key`` for a missing model or one that is not a residual
-    policy)."""
+    """The ``residual_scale`` of a saved residual model, read from its ``config.yaml``
+    (:func:`agents.policies.model_config`; a ConfigError naming ``key`` for a missing model or
+    one that is not a residual policy)."""
     from pathlib import Path
 
     from skidsteer_env.config.base import load_yaml
 
     model = Path(path)
-    config = model.with_name("config.yaml")
+    config = model_config(model)
     if not model.is_file() or not config.is_file():
         raise ConfigError("train.py", key, f"{path}: no model with a config.yaml", EXPERTS)
     env = load_yaml(config).get("env") or {}

@@ -180,6 +180,17 @@ def _controller(config: NavigatorConfig | None) -> type[Navigator]:
     return Navigator
 
 
+def model_config(model: str | os.PathLike) -> Path:
+    """The ``config.yaml`` that belongs to a saved model (the file may not exist): beside it,
+    or for a checkpoint (``RUN/checkpoints/rl_model_<N>_steps.zip``) its run's
+    (``RUN/config.yaml``), so that a checkpoint is driven with its run's environment options."""
+    path = Path(model)
+    beside = path.with_name("config.yaml")
+    if not beside.is_file() and path.parent.name == "checkpoints":
+        return path.parent.parent / "config.yaml"
+    return beside
+
+
 def normalisation_stats(model: str | os.PathLike) -> Path:
     """The VecNormalize statistics that belong to a saved model (the file may not exist):
     ``<stem>_vecnormalize.pkl`` (``best_model_vecnormalize.pkl``, saved by ``train.py`` with
@@ -243,7 +254,7 @@ class SB3Policy:
             raise ValueError(f"{path} is not a PPO or SAC model: {last}")
         self.env_kwargs: dict[str, Any] = {}
         self.mirror: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        config = path.with_name("config.yaml")
+        config = model_config(path)
         if config.is_file():
             from skidsteer_env.config.base import load_yaml
 

@@ -83,6 +83,10 @@ class TrainSettings(TrainSection):
         None, 1, 10_000, "episodes per evaluation (None: 2 on eval_course, each case of a suite)"
     )
     checkpoint_freq: Whole = whole_field(..., 1, MAX_STEPS, "environment steps between saves")
+    select_suite: str | None = Field(
+        None, description="score each checkpoint on this suite's composite against the "
+        "navigator, the best kept as selected_model.zip (bench/selection.py; validation)",
+    )  # fmt: skip
     normalize: StrictBool = Field(description="VecNormalize on observations (not rewards)")
     policy: str = Field(description="SB3 policy class name, e.g. MlpPolicy")
     learning_rate: Number = number_field(..., 0.0, 1.0, "optimiser step size")

@@ -218,6 +218,17 @@ def _check_courses(*options: Mapping[str, Any]) -> None:
             load_course(course)
 
 
+def _check_select_suite(cfg: TrainSettings) -> None:
+    """``select_suite`` names a suite with procedural cases (they score the checkpoints)."""
+    if cfg.select_suite is None:
+        return
+    from skidsteer_env.courses.suites import load_suite
+
+    if not load_suite(cfg.select_suite).cases:
+        raise ConfigError("train.py", "select_suite", "the suite has no procedural case",
+                          "a suite with cases, e.g. validation")  # fmt: skip
+
+
 def _check_layout(args: argparse.Namespace) -> None:
     """``--processes``: with the vector layout only, at most ``--n-envs`` (a ConfigError)."""
 
@@ -306,6 +317,7 @@ def plan(args: argparse.Namespace) -> Plan:
     eval_kwargs = _eval_kwargs(cfg)
     CourseFollowingConfig.from_kwargs(eval_kwargs)
     _check_courses(cfg.env, eval_kwargs)
+    _check_select_suite(cfg)
     curriculum = _curriculum(cfg)
     imitation = None if args.resume else _imitation(cfg)
     anchor = _anchor(cfg)
@@ -389,7 +401,7 @@ def _callbacks(run: Plan, model: Any, venv: Any, eval_env: Any, steps: int):
     curriculum's (None without one)."""
     from stable_baselines3.common.callbacks import CheckpointCallback
 
-    from agents.callbacks import Progress, SaveBestStats, SyncedEvaluation
+    from agents.callbacks import Progress, SaveBestStats, SelectOnComposite, SyncedEvaluation
 
     args, cfg, out = run.args, run.cfg, run.out
     evaluation = SyncedEvaluation(
@@ -405,6 +417,9 @@ def _callbacks(run: Plan, model: Any, venv: Any, eval_env: Any, steps: int):
         CheckpointCallback(max(1, cfg.checkpoint_freq // args.n_envs), str(out / "checkpoints"),
                            save_vecnormalize=cfg.normalize),
     ]  # fmt: skip
+    if cfg.select_suite is not None:  # after the checkpoint it scores
+        every = max(1, cfg.checkpoint_freq // args.n_envs)
+        callbacks.append(SelectOnComposite(out, cfg.select_suite, every))
     schedule = None
     if run.curriculum is not None:
         from agents.curriculum import curriculum_callback
