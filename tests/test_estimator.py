@@ -166,9 +166,10 @@ def test_the_store_key_names_the_estimator_only_under_noise(noise, tmp_path):
 EXTRAS = ["previous_action", "speed_ahead"]
 
 
-def _observation_errors(**options) -> np.ndarray:
+def _observation_errors(action_type: str = "sides", **options) -> np.ndarray:
     """Each observation entry's RMS deviation from a noise-free twin driven alike, 150 steps."""
-    course = {"course": "procedural:4294967305:0.5:200", "observation_extras": EXTRAS}
+    course = {"course": "procedural:4294967305:0.5:200", "observation_extras": EXTRAS,
+              "action_type": action_type}  # fmt: skip
     env, clean = gym.make(ENV_ID, **course, **options), gym.make(ENV_ID, **course)
     obs, _ = env.reset(seed=1)
     ref, _ = clean.reset(seed=1)
@@ -224,3 +225,12 @@ def test_one_filter_per_episode_serves_the_observation_and_the_tracker_alike():
     # the filtered observation asks for the estimate before the tracker does, every step: a
     # second update of the same filter on the same reading would move the tracker's estimate
     np.testing.assert_array_equal(_tracker_positions(state_estimator=True), _tracker_positions())
+
+
+def test_behind_the_estimator_the_residuals_navigator_torques_are_closer_to_the_truth():
+    from skidsteer_env.envs.observations import SENSED_SIZE
+
+    residual = {"action_type": "residual", "observation_noise": STD}
+    raw = _observation_errors(**residual)[SENSED_SIZE : SENSED_SIZE + 2]
+    filtered = _observation_errors(**residual, state_estimator=True)[SENSED_SIZE : SENSED_SIZE + 2]
+    assert np.all(filtered < 0.6 * raw), (filtered, raw)

@@ -67,10 +67,10 @@ in physical units (position at the cross-track scale, 0.25 m for a std of 0.05; 
 heading error's), drawn from a stream of its own. ``sensor_noise`` gives those stds and
 ``estimated_state`` the sensed states through a Kalman filter told of them
 (``control.estimator``; one filter per episode, one update per step): a tracker run as a policy
-reads it, the residual's navigator the sensed state unfiltered. ``state_estimator=True`` puts the
-same estimate in front of the observation: under noise, entries 0-26 are then read from it (its
-place on the path found anew; the state of charge through a filter of its own) instead of
-carrying the noise raw.
+reads it, the residual's navigator (by default) the sensed state unfiltered.
+``state_estimator=True`` puts the same estimate in front of the observation and of the
+residual's navigator: under noise, entries 0-26 are then read from it (its place on the path
+found anew; the state of charge through a filter of its own) instead of carrying the noise raw.
 
 Mirror symmetry: the vehicle and the task are symmetric about the vehicle's x-z plane, so the
 mirror image of a state is as valid a state, and the navigator's action there is the mirror of
@@ -413,9 +413,11 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
 
     def _plan(self) -> None:
         """The action type's preparation for the next action, where it has one (the residual's
-        navigator torques; asking for the sensed state draws its noise)."""
+        navigator torques, from the sensed state or with ``state_estimator`` the estimate;
+        asking for the sensed state draws its noise)."""
         if self.action_type.plans:
-            self.action_type.plan(self.task, self.sensed_state, self.step_time)
+            state = self.estimated_state if self.config.state_estimator else self.sensed_state
+            self.action_type.plan(self.task, state, self.step_time)
 
     @property
     def sensed_state(self) -> Any:
