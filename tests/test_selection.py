@@ -40,6 +40,21 @@ def test_select_refuses_a_folder_without_models(tmp_path):
         candidates(tmp_path / "absent")
 
 
+def test_a_copy_of_a_checkpoint_is_not_scored_twice(tmp_path):
+    from skidsteer_env.bench.selection import candidates
+
+    (tmp_path / "checkpoints").mkdir()
+    for steps in (200, 100):
+        shutil.copyfile(SHIPPED / "model.zip", tmp_path / f"checkpoints/rl_model_{steps}_steps.zip")
+    shutil.copyfile(SHIPPED / "vecnormalize.pkl",
+                    tmp_path / "checkpoints/rl_model_vecnormalize_100_steps.pkl")  # fmt: skip
+    shutil.copyfile(SHIPPED / "model.zip", tmp_path / "best_model.zip")
+    shutil.copyfile(SHIPPED / "vecnormalize.pkl", tmp_path / "best_model_vecnormalize.pkl")
+    shutil.copyfile(SHIPPED / "model.zip", tmp_path / "final_model.zip")  # no statistics
+    names = [p.relative_to(tmp_path).as_posix() for p in candidates(tmp_path)]
+    assert names == ["checkpoints/rl_model_100_steps.zip", "checkpoints/rl_model_200_steps.zip"]
+
+
 def _tiny_suite(path: Path) -> Path:
     cases = [{"course": f"procedural:{4296015872 + k}:0.1:80", "conditions": "nominal"}
              for k in range(2)]  # fmt: skip

@@ -22,6 +22,7 @@ navigator's reference is driven once, a candidate once).
 
 from __future__ import annotations
 
+import hashlib
 import re
 import shutil
 from pathlib import Path
@@ -41,16 +42,30 @@ COLUMNS = ("model", "steps", "iqm", "iqm_low", "iqm_high", "mean", "success", "e
 
 def candidates(run: str | Path) -> list[Path]:
     """The run's saved models: checkpoints in step order, then ``best_model.zip`` and
-    ``final_model.zip`` where they exist (a ConfigError for a folder with none)."""
+    ``final_model.zip`` where they exist and are not a checkpoint's copy (the same model and
+    statistics, byte for byte); a ConfigError for a folder with none."""
     run = Path(run)
     if not run.is_dir():
         raise ConfigError("skidsteer select", "RUN", f"{run}: not a folder", "a train.py --out")
     found = sorted(run.glob("checkpoints/rl_model_*_steps.zip"), key=lambda m: steps_of(m) or 0)
-    found += [run / n for n in ("best_model.zip", "final_model.zip") if (run / n).is_file()]
+    seen = {_contents(m) for m in found}
+    for name in ("best_model.zip", "final_model.zip"):
+        if (run / name).is_file() and _contents(run / name) not in seen:
+            found.append(run / name)
     if not found:
         raise ConfigError("skidsteer select", "RUN", f"{run}: no saved model",
                           "a train.py --out with checkpoints or best_model.zip")  # fmt: skip
     return found
+
+
+def _contents(model: Path) -> tuple[str, str]:
+    """Digests of a model's file and of its normalisation statistics ("" without)."""
+    stats = normalisation_stats(model)
+    return (_sha(model), _sha(stats) if stats.is_file() else "")
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def steps_of(model: Path) -> int | None:
