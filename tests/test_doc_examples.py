@@ -115,40 +115,50 @@ def _table_rows(doc: str, name: str) -> tuple[int, int, dict[str, str]]:
     return start, end, rows
 
 
-SUITE = ROOT / "docs" / "bench-suite"  # the held-out suite's stored report
-SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure", "ppo_residual",
-                  "ppo_pure_mixed",
-                  "ppo_pure_noise", "ppo_pure_mpc", "mpc:tuned", "stanley:tuned",
-                  "navigator:tuned")  # fmt: skip
-SUITE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
-                 "paired difference from `mpc:tuned`", "cross-track RMS m")  # fmt: skip
+CASES = ROOT / "docs" / "bench-cases"  # every candidate on the held-out procedural cases
+SUITE = ROOT / "docs" / "bench-suite"  # the whole held-out suite: named courses and cases
+CASE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure", "ppo_residual",
+                 "ppo_residual_filtered", "ppo_pure_mixed", "ppo_pure_noise", "ppo_pure_mpc",
+                 "mpc:tuned", "stanley:tuned", "navigator:tuned")  # fmt: skip
+SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_residual", "mpc:tuned",
+                  "stanley:tuned", "navigator:tuned")  # fmt: skip
+BASELINES = ("navigator", "navigator:tuned", "stanley:tuned", "mpc:tuned")
+CASE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
+                "paired difference from `mpc:tuned`", "cross-track RMS m")  # fmt: skip
 CONDITION_COLUMNS = ("policy", "nominal", "heavy", "slippery", "noisy")
+NAMED = ("churchville-b", "perryman-a", "perryman-3", "perryman-1-outer", "munson",
+         "combination", "flat")  # fmt: skip
+PARTS = (*NAMED, "procedural", "overall")
+NAMED_COLUMNS = ("policy", *PARTS)
+VERSUS_COLUMNS = ("ppo_pure_filtered minus", *PARTS)
 
 
 def _ci(value: float, low: float, high: float) -> str:
     return f"{value:+.3f} [{low:+.3f}, {high:+.3f}]"
 
 
-def _suite_frame(name: str):
-    """A csv of the stored suite report, its policies by their short names."""
+def _report_frame(folder: Path, name: str):
+    """A csv of a stored report, its policies (and ``versus``) by their short names."""
     import pandas as pd
 
     from skidsteer_env.bench.plots import label
 
-    frame = pd.read_csv(SUITE / name)
+    frame = pd.read_csv(folder / name)
+    if "versus" in frame:
+        frame = frame.assign(versus=frame["versus"].map(label))
     return frame.assign(policy=frame["policy"].map(label))
 
 
-def _suite_row(policy: str) -> str:
+def _case_row(policy: str) -> str:
     """docs/RL.md's held-out table: a policy's success rate, the composite's rliable estimates
     over the 60 cases, its paired difference from the MPC and its cross-track RMS."""
-    agg = _suite_frame("aggregates.csv").query("policy == @policy and course == 'overall'")
+    agg = _report_frame(CASES, "aggregates.csv").query("policy == @policy and course == 'overall'")
     est = {r.estimator: _ci(r.value, r.ci_low, r.ci_high) for r in agg.itertuples()}
-    cmp = _suite_frame("comparison.csv").query(
+    cmp = _report_frame(CASES, "comparison.csv").query(
         "policy == @policy and versus == 'mpc:tuned' and course == 'overall'"
     )
     paired = "-" if cmp.empty else _ci(*cmp[["delta", "delta_ci_low", "delta_ci_high"]].iloc[0])
-    rows = _suite_frame("bench.csv").query("policy == @policy")
+    rows = _report_frame(CASES, "bench.csv").query("policy == @policy")
     done = rows[rows["success"] == 1.0]
     cells = (policy, f"{rows['success'].mean():.2f}", est["iqm"], est["mean"],
              est["optimality_gap"].replace("+", ""), paired,
@@ -158,10 +168,34 @@ def _suite_row(policy: str) -> str:
 
 def _condition_row(policy: str) -> str:
     """docs/RL.md's table by condition set: the composite less the navigator's, paired."""
-    frame = _suite_frame("conditions.csv").query("policy == @policy").set_index("conditions")
+    frame = _report_frame(CASES, "conditions.csv").query("policy == @policy")
+    frame = frame.set_index("conditions")
     cells = [_ci(*frame.loc[c, ["delta", "delta_ci_low", "delta_ci_high"]])
              for c in CONDITION_COLUMNS[1:]]  # fmt: skip
     return "| " + " | ".join([policy, *cells]) + " |"
+
+
+def _paired_cells(policy: str, versus: str) -> list[str]:
+    """The whole suite's paired composite difference ``policy - versus`` per course, on the
+    procedural cases pooled and overall; bold where the interval lies above zero."""
+    frame = _report_frame(SUITE, "comparison.csv").query("policy == @policy and versus == @versus")
+    frame = frame.set_index("course")
+    cells = []
+    for part in PARTS:
+        delta, low, high = frame.loc[part, ["delta", "delta_ci_low", "delta_ci_high"]]
+        cell = _ci(delta, low, high)
+        cells.append(f"**{cell}**" if low > 0 else cell)
+    return cells
+
+
+def _named_row(policy: str) -> str:
+    """docs/RL.md's whole-suite table: the composite less the navigator's, paired."""
+    return "| " + " | ".join([policy, *_paired_cells(policy, "navigator")]) + " |"
+
+
+def _versus_row(baseline: str) -> str:
+    """docs/RL.md: ppo_pure_filtered's composite less each classical baseline's, paired."""
+    return "| " + " | ".join([baseline, *_paired_cells("ppo_pure_filtered", baseline)]) + " |"
 
 
 TableSpec = tuple[str, tuple[str, ...], tuple[str, ...], tuple[str, ...], Callable[[str], str]]
@@ -174,15 +208,17 @@ TABLES: dict[str, TableSpec] = {
         ("flat", "munson"),
         _course_row,
     ),
-    # read from the stored report (whose episodes the stale check below drives again)
-    "suite-heldout": ("docs/RL.md", SUITE_COLUMNS, SUITE_POLICIES, SUITE_POLICIES, _suite_row),
+    # read from the stored reports (whose episodes the stale check below drives again)
+    "suite-heldout": ("docs/RL.md", CASE_COLUMNS, CASE_POLICIES, CASE_POLICIES, _case_row),
     "suite-conditions": (
         "docs/RL.md",
         CONDITION_COLUMNS,
-        SUITE_POLICIES,
-        SUITE_POLICIES,
+        CASE_POLICIES,
+        CASE_POLICIES,
         _condition_row,
     ),
+    "suite-whole": ("docs/RL.md", NAMED_COLUMNS, SUITE_POLICIES, SUITE_POLICIES, _named_row),
+    "suite-pure-versus": ("docs/RL.md", VERSUS_COLUMNS, BASELINES, BASELINES, _versus_row),
 }
 
 
@@ -214,7 +250,9 @@ def test_a_table_is_read_up_to_its_last_row():
 # saved model) is driven again here and must give the stored numbers, so a model change that
 # moves the benchmark cannot leave the report behind unnoticed. Each report's settings: a suite
 # by name, or None for the default protocol on the whole named courses, 10 seeds.
-REPORTS: dict[str, str | None] = {"docs/bench-suite": "heldout", "docs/bench-pure": None}
+REPORTS: dict[str, str | None] = {
+    "docs/bench-suite": "heldout", "docs/bench-cases": "heldout", "docs/bench-pure": None,
+}  # fmt: skip
 STORED = ("time_s", "cross_track_rms_m", "source_energy_kwh_per_km", "max_roll_deg")
 
 
@@ -242,7 +280,8 @@ def test_a_stored_benchmark_report_is_what_the_code_drives_today(folder):
 
     rows = pd.read_csv(ROOT / folder / "bench.csv")
     rows = rows[rows["success"] == 1.0].assign(kind=rows["policy"].map(_kind))
-    cheapest = rows.sort_values("driven_time_s").groupby("kind").head(1)
+    rows = rows.assign(part=rows["course"].str.startswith("procedural:"))
+    cheapest = rows.sort_values("driven_time_s").groupby(["kind", "part"]).head(1)
     assert {"reference", "model"} <= set(cheapest["kind"]), f"{folder}: too few kinds"
     for row in cheapest.itertuples():
         policy = str(ROOT / row.policy) if row.kind == "model" else row.policy

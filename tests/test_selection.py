@@ -74,14 +74,18 @@ def test_the_shipped_policy_is_selected_over_an_untrained_checkpoint(tmp_path):
     assert train.main(args) == 0
     untrained = run / "checkpoints" / "rl_model_64_steps.zip"
     first = (run / TABLE).read_text()
-    assert str(untrained) in first and (run / SELECTED).read_bytes() == untrained.read_bytes()
+    assert "checkpoints/rl_model_64_steps.zip" in first
+    assert (run / SELECTED).read_bytes() == untrained.read_bytes()
 
     shipped = run / "checkpoints" / "rl_model_999_steps.zip"
     shutil.copyfile(SHIPPED / "model.zip", shipped)
     shutil.copyfile(SHIPPED / "vecnormalize.pkl", run / "checkpoints"
                     / "rl_model_vecnormalize_999_steps.pkl")  # fmt: skip
     table = select(run, suite, models=[shipped])
-    assert list(table.model) == [str(shipped), str(untrained)]  # the earlier row kept
+    assert list(table.model) == [  # the earlier row kept
+        "checkpoints/rl_model_999_steps.zip",
+        "checkpoints/rl_model_64_steps.zip",
+    ]
     assert table.iqm.iloc[0] > table.iqm.iloc[1]
     assert (run / SELECTED).read_bytes() == shipped.read_bytes()
     stats = run / "selected_model_vecnormalize.pkl"

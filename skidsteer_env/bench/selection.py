@@ -14,10 +14,10 @@ reward of an episode that fails early is a small negative number beside the long
 others. The composite weighs time, cross-track and energy against the navigator's and scores a
 failure at its floor.
 
-Writes in the run folder: ``selection.csv`` (one row per candidate: steps, IQM and its interval,
-mean composite, success rate), ``selected_model.zip`` with its normalisation statistics
-(``selected_model_vecnormalize.pkl``), and ``selection/episodes`` (the benchmark's store: the
-navigator's reference is driven once, a candidate once).
+Writes in the run folder: ``selection.csv`` (one row per candidate, named from the run folder:
+steps, IQM and its interval, mean composite, success rate), ``selected_model.zip`` with its
+normalisation statistics (``selected_model_vecnormalize.pkl``), and ``selection/episodes`` (the
+benchmark's store: the navigator's reference is driven once, a candidate once).
 """
 
 from __future__ import annotations
@@ -109,6 +109,7 @@ def select(
     run = Path(run)
     todo = candidates(run) if models is None else list(models)
     table = score(todo, suite, run / STORE, seed, jobs, progress)
+    table["model"] = [_within(Path(m), run) for m in table.model]
     earlier = run / TABLE
     if earlier.is_file():
         old = pd.read_csv(earlier)
@@ -118,8 +119,16 @@ def select(
     )
     with atomic_path(earlier) as tmp:
         table.to_csv(tmp, index=False)
-    _copy_selected(Path(table.model.iloc[0]), run)
+    _copy_selected(run / table.model.iloc[0], run)
     return table
+
+
+def _within(model: Path, run: Path) -> str:
+    """``model``'s path from the run folder (as ``selection.csv`` names it), else absolute."""
+    try:
+        return model.resolve().relative_to(run.resolve()).as_posix()
+    except ValueError:
+        return str(model.resolve())
 
 
 def _copy_selected(model: Path, run: Path) -> None:
@@ -127,10 +136,11 @@ def _copy_selected(model: Path, run: Path) -> None:
     target = run / SELECTED
     if model.resolve() == target.resolve():
         return
-    pairs = [(model, target)]
-    stats = normalisation_stats(model)
+    stats, target_stats = normalisation_stats(model), run / f"{target.stem}_vecnormalize.pkl"
     if stats.is_file():
-        pairs.append((stats, run / f"{target.stem}_vecnormalize.pkl"))
-    for source, dest in pairs:
-        with atomic_path(dest) as tmp:
-            shutil.copyfile(source, tmp)
+        with atomic_path(target_stats) as tmp:
+            shutil.copyfile(stats, tmp)
+    else:  # another selection's statistics would rescale this model's observations
+        target_stats.unlink(missing_ok=True)
+    with atomic_path(target) as tmp:
+        shutil.copyfile(model, tmp)

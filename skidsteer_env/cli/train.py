@@ -53,8 +53,7 @@ def _select(args: argparse.Namespace) -> int:
     load_suite(args.suite)  # a clear error before any driving
     models = None if args.model is None else [_saved_model(m) for m in args.model]
     table = select(args.run, args.suite, args.seed, args.jobs, progress=True, models=models)
-    shown = table.assign(model=[m.rsplit("/", 1)[-1] for m in table.model])
-    print(shown.to_string(index=False, float_format=lambda x: f"{x:+.4f}"))
+    print(table.to_string(index=False, float_format=lambda x: f"{x:+.4f}"))
     print(f"wrote {args.run}/{TABLE}; {args.run}/{SELECTED} is {table.model.iloc[0]}")
     return 0
 
