@@ -120,8 +120,8 @@ SUITE = ROOT / "docs" / "bench-suite"  # the whole held-out suite: named courses
 CASE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure", "ppo_residual",
                  "ppo_residual_filtered", "ppo_pure_mixed", "ppo_pure_noise", "ppo_pure_mpc",
                  "mpc:tuned", "stanley:tuned", "navigator:tuned")  # fmt: skip
-SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_residual", "mpc:tuned",
-                  "stanley:tuned", "navigator:tuned")  # fmt: skip
+SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_residual_filtered",
+                  "mpc:tuned", "stanley:tuned", "navigator:tuned")  # fmt: skip
 BASELINES = ("navigator", "navigator:tuned", "stanley:tuned", "mpc:tuned")
 CASE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
                 "paired difference from `mpc:tuned`", "cross-track RMS m")  # fmt: skip
