@@ -166,10 +166,9 @@ class NavigatorPolicy:
         env = self.env
         if self.true_state:
             return env.sim.state
-        noise = env.sensor_noise
-        if noise is None or not (self.config or NavigatorConfig()).state_estimator:
+        if not (self.config or NavigatorConfig()).state_estimator:
             return env.sensed_state
-        return env.estimated_state
+        return env.estimated_state  # the simulator's state without noise, as sensed_state
 
 
 def _controller(config: NavigatorConfig | None) -> type[Navigator]:

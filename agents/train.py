@@ -218,15 +218,15 @@ def _check_courses(*options: Mapping[str, Any]) -> None:
             load_course(course)
 
 
-def _check_select_suite(cfg: TrainSettings) -> None:
-    """``select_suite`` names a suite with procedural cases (they score the checkpoints)."""
-    if cfg.select_suite is None:
-        return
+def _suite_with_cases(key: str, name: str) -> Any:
+    """The suite ``name`` (setting ``key``), which must hold procedural cases (a ConfigError)."""
     from skidsteer_env.courses.suites import load_suite
 
-    if not load_suite(cfg.select_suite).cases:
-        raise ConfigError("train.py", "select_suite", "the suite has no procedural case",
+    suite = load_suite(name)
+    if not suite.cases:
+        raise ConfigError("train.py", key, "the suite has no procedural case",
                           "a suite with cases, e.g. validation")  # fmt: skip
+    return suite
 
 
 def _check_layout(args: argparse.Namespace) -> None:
@@ -317,7 +317,8 @@ def plan(args: argparse.Namespace) -> Plan:
     eval_kwargs = _eval_kwargs(cfg)
     CourseFollowingConfig.from_kwargs(eval_kwargs)
     _check_courses(cfg.env, eval_kwargs)
-    _check_select_suite(cfg)
+    if cfg.select_suite is not None:  # its cases score the checkpoints
+        _suite_with_cases("select_suite", cfg.select_suite)
     curriculum = _curriculum(cfg)
     imitation = None if args.resume else _imitation(cfg)
     anchor = _anchor(cfg)
@@ -404,6 +405,7 @@ def _callbacks(run: Plan, model: Any, venv: Any, eval_env: Any, steps: int):
     from agents.callbacks import Progress, SaveBestStats, SelectOnComposite, SyncedEvaluation
 
     args, cfg, out = run.args, run.cfg, run.out
+    save_every = max(1, cfg.checkpoint_freq // args.n_envs)  # calls, each n_envs steps
     evaluation = SyncedEvaluation(
         eval_env, venv, cfg.normalize, best_model_save_path=str(out), log_path=str(out),
         eval_freq=max(1, cfg.eval_freq // args.n_envs), n_eval_episodes=_eval_episodes(cfg),
@@ -414,12 +416,10 @@ def _callbacks(run: Plan, model: Any, venv: Any, eval_env: Any, steps: int):
         restore_evaluations(evaluation, out / "evaluations.npz")
     callbacks = [
         evaluation,
-        CheckpointCallback(max(1, cfg.checkpoint_freq // args.n_envs), str(out / "checkpoints"),
-                           save_vecnormalize=cfg.normalize),
+        CheckpointCallback(save_every, str(out / "checkpoints"), save_vecnormalize=cfg.normalize),
     ]  # fmt: skip
     if cfg.select_suite is not None:  # after the checkpoint it scores
-        every = max(1, cfg.checkpoint_freq // args.n_envs)
-        callbacks.append(SelectOnComposite(out, cfg.select_suite, every))
+        callbacks.append(SelectOnComposite(out, cfg.select_suite, save_every))
     schedule = None
     if run.curriculum is not None:
         from agents.curriculum import curriculum_callback
@@ -502,12 +502,8 @@ def _eval_kwargs(cfg: TrainSettings) -> dict[str, Any]:
     (with ``eval_suite``: on the suite's first case, to check them)."""
     if cfg.eval_suite is not None:
         from agents.suite_eval import case_options
-        from skidsteer_env.courses.suites import load_suite
 
-        suite = load_suite(cfg.eval_suite)
-        if not suite.cases:
-            raise ConfigError("train.py", "eval_suite", "the suite has no procedural case",
-                              "a suite with cases, e.g. validation")  # fmt: skip
+        suite = _suite_with_cases("eval_suite", cfg.eval_suite)
         return case_options(dict(cfg.env), suite.cases[0], cfg.eval_max_distance)
     held_out = {"course": cfg.eval_course, "max_distance": cfg.eval_max_distance}
     return dict(cfg.env) | held_out | {"randomise": {}}

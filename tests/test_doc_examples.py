@@ -16,6 +16,7 @@ import yaml
 
 from skidsteer_env.cli import main
 from skidsteer_env.courses import COURSE_IDS
+from skidsteer_env.courses.suites import load_suite
 
 ROOT = Path(__file__).parents[1]
 TIMED = re.compile(r"\b\d+(\.\d+)? s\b|\bruntime\b")  # a line that reports wall time
@@ -126,9 +127,7 @@ BASELINES = ("navigator", "navigator:tuned", "stanley:tuned", "mpc:tuned")
 CASE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
                 "paired difference from `mpc:tuned`", "cross-track RMS m")  # fmt: skip
 CONDITION_COLUMNS = ("policy", "nominal", "heavy", "slippery", "noisy")
-NAMED = ("churchville-b", "perryman-a", "perryman-3", "perryman-1-outer", "munson",
-         "combination", "flat")  # fmt: skip
-PARTS = (*NAMED, "procedural", "overall")
+PARTS = (*load_suite("heldout").courses, "procedural", "overall")
 NAMED_COLUMNS = ("policy", *PARTS)
 VERSUS_COLUMNS = ("ppo_pure_filtered minus", *PARTS)
 

@@ -441,7 +441,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             return self.sim.state
         if self._estimated is None or self._estimated[0] is not self.sim.state:
             if self._estimator is None:
-                self._estimator = StateEstimator(sensor_std(self._noise_std))
+                self._estimator = StateEstimator(self.sensor_noise)
             state = self.sim.state
             self._estimated = (state, self._estimator.estimate(self.sensed_state))
         return self._estimated[1]
