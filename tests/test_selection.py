@@ -104,3 +104,15 @@ def test_train_refuses_a_select_suite_that_cannot_score(suite, tmp_path, capsys)
             *TINY, "--set", f"select_suite={suite}"]  # fmt: skip
     assert_refused(args, tmp_path / "o", capsys, "select_suite" if "named" in str(suite)
                    else "no-such-suite")  # fmt: skip
+
+
+def test_select_refuses_a_model_that_is_not_one(tmp_path, capsys):
+    from skidsteer_env.cli import main
+
+    (tmp_path / "checkpoints").mkdir()
+    shutil.copyfile(SHIPPED / "model.zip", tmp_path / "checkpoints" / "rl_model_1_steps.zip")
+    not_a_model = tmp_path / "notes.zip"
+    not_a_model.write_text("not a zip")
+    assert main(["select", str(tmp_path), "--model", str(not_a_model)]) == 2
+    assert "--model" in capsys.readouterr().err
+    assert not (tmp_path / "selection.csv").exists()

@@ -103,7 +103,7 @@ def _bench_settings(args: argparse.Namespace):
     if not args.no_reference and REFERENCE not in policies:
         policies.append(REFERENCE)
     for p in policies:
-        _check_policy(p)
+        check_policy(p)
     randomise = dict(DEFAULT_RANDOMISE) | _numbers("--randomise", args.randomise)
     start = dict(DEFAULT_START) | _numbers("--perturb", args.perturb)
     shared = {"randomise": randomise, "start_perturbation": start,
@@ -142,23 +142,23 @@ def _suite_settings(args: argparse.Namespace, policies: tuple[str, ...], shared:
     return suite_settings(load_suite(args.suite), policies, args.seed, parts, **shared)
 
 
-def _check_policy(policy: str) -> None:
+def check_policy(policy: str, flag: str = "--policy") -> None:
     """A classical tracker (``navigator``, ``stanley``, ``mpc``, each ``[:KEY=VALUE,...]`` or
-    ``:tuned``) or a loadable SB3 model file (a ConfigError otherwise)."""
+    ``:tuned``) or a loadable SB3 model file (a ConfigError naming ``flag`` otherwise)."""
     from agents.policies import is_tracker, tracker_config
 
     if is_tracker(policy):
         tracker_config(policy)
         return
     if not Path(policy).is_file():
-        raise ConfigError(policy, "--policy", "no such policy",
+        raise ConfigError(policy, flag, "no such policy",
                           "navigator, stanley, mpc, or a saved model file")  # fmt: skip
     import importlib.util
 
     if importlib.util.find_spec("stable_baselines3") is None:
         raise ConfigError(
             policy,
-            "--policy",
+            flag,
             "stable-baselines3 is not installed",
             "the train extra: pip install -c constraints.txt -e '.[train]'",
         )
@@ -169,7 +169,7 @@ def _check_policy(policy: str) -> None:
     except ConfigError:
         raise
     except ValueError as exc:
-        raise ConfigError(policy, "--policy", str(exc), "a PPO or SAC model .zip") from None
+        raise ConfigError(policy, flag, str(exc), "a PPO or SAC model .zip") from None
 
 
 def _numbers(flag: str, items: list[str]) -> dict[str, float]:

@@ -59,11 +59,14 @@ def _select(args: argparse.Namespace) -> int:
 
 
 def _saved_model(path: str):
+    """``--model``: a file the benchmark can load as a saved model (a ConfigError otherwise)."""
     from pathlib import Path
 
+    from skidsteer_env.cli.bench import check_policy
     from skidsteer_env.errors import ConfigError
 
     model = Path(path)
     if not model.is_file():
         raise ConfigError("skidsteer select", "--model", f"{path}: no such file", "a saved .zip")
+    check_policy(path, "--model")
     return model
