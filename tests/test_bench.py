@@ -305,3 +305,37 @@ def test_the_weakness_headline_reads_as_words():
     assert "better than the navigator most in episodes with chassis mass, kg in [6710, 7190]" in p
     assert "worse most in segments with state of charge at the segment's entry: SOC > 0.6" in p
     assert "clearly better than the navigator nowhere; clearly worse nowhere" in q
+
+
+def _two_policy_episodes(course: str) -> pd.DataFrame:
+    """Two policies, three episodes of ``course``: episode 0 both complete, episode 1 only
+    ``a`` completes, episode 2 neither (``a`` stops at 140 m, ``b`` at 160 m and 200 m)."""
+    rows = []
+    for policy, done, reached in (("a", (1, 1, 0), (400, 400, 140)),
+                                  ("navigator", (1, 0, 0), (400, 160, 200))):  # fmt: skip
+        for k in range(3):
+            rows.append({"policy": policy, "course": course, "episode": k, "success": done[k],
+                         "outcome": "completed" if done[k] else "stuck",
+                         "distance_m": reached[k], "soil_strength": 0.7,
+                         "friction_scale": 1.0, "mass_kg": 7000.0, "start_soc": 0.5,
+                         "end_soc": 0.45})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def test_episodes_no_policy_completes_are_listed_with_the_course_where_they_ended():
+    from skidsteer_env.courses import load_course
+
+    course = "procedural:4294967344:0.9:400"
+    episodes = _two_policy_episodes(course)
+    table = analysis.unsolved(episodes)
+    assert list(table.episode) == [2]  # only the episode neither completes
+    row = table.iloc[0]
+    assert row.median_distance_m == pytest.approx(170.0) and row.outcomes == "2 stuck"
+    c = load_course(course)
+    xy = c.points_at(np.array([170.0]))
+    assert row.soil_there == c.soil_map.soil_names[int(c.soil_map.dominant(xy[:, 0], xy[:, 1])[0])]
+    rise = c.elevation_at(np.array([175.0])) - c.elevation_at(np.array([165.0]))
+    assert row.grade_there == pytest.approx(abs(float(rise[0])) / 10.0)
+    solved = analysis.completion_where_solved(episodes).set_index("policy")
+    assert solved.loc["a"].tolist()[:2] == [2, 2] and solved.loc["navigator"].tolist()[:2] == [2, 1]
+    assert analysis.unsolved(episodes[episodes.policy == "a"]).empty  # one policy: no claim

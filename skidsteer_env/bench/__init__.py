@@ -19,7 +19,8 @@ SOC). The composite score is documented in ``stats``.
 
 Writes (``output.write_bench``): ``bench.json`` (everything, with the package version, command
 line and settings), ``bench.csv`` (one row per episode), ``summary.csv`` (policy x course x
-metric with intervals), ``comparison.csv``, ``weakness.csv``, ``segments.csv``, ``bench.md``
+metric with intervals), ``comparison.csv``, ``weakness.csv``, ``segments.csv``,
+``unsolved.csv`` (the episodes no policy completes, and the course where they ended), ``bench.md``
 and the figures ``metrics.png``, ``outcomes.png``, ``weakness.png``; a progress bar (metres
 driven) goes to stderr. ``episodes/`` holds one file per finished episode as it ends
 (``store``): a benchmark stopped part way and run again with the same output folder drives only

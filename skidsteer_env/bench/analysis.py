@@ -231,3 +231,48 @@ def by_condition_set(episodes: pd.DataFrame, seed: int) -> pd.DataFrame:
                         | {k: result[k] for k in ("delta", "delta_ci_low", "delta_ci_high",
                                                   "beats")})  # fmt: skip
     return pd.DataFrame(rows)
+
+
+UNSOLVED_CONDITIONS = ("soil_strength", "friction_scale", "mass_kg", "start_soc",
+                       "observation_noise")  # fmt: skip
+UNSOLVED_COLUMNS = (
+    "course", "episode", *UNSOLVED_CONDITIONS, "outcomes", "median_distance_m", "soil_there",
+    "grade_there", "curvature_1_m_there", "median_end_soc",
+)  # fmt: skip
+
+
+def unsolved(episodes: pd.DataFrame) -> pd.DataFrame:
+    """The episodes (course, episode) no policy of the benchmark completes, one row each: the
+    drawn conditions, how the policies ended (``outcomes``: counts), the median distance they
+    reached (m), the course there (soil, grade and curvature over 10 m,
+    :func:`~skidsteer_env.bench.protocol.terrain_at`) and the median state of charge at the
+    end. Empty with fewer than two policies (then "no policy" is the one policy's failures)."""
+    from skidsteer_env.bench.protocol import terrain_at
+
+    rows = []
+    several = episodes.policy.nunique() >= 2
+    for (course, k), g in episodes.groupby(["course", "episode"], sort=False):
+        if not several or g.success.max() > 0:
+            continue
+        reached = float(g.distance_m.median())
+        row = {"course": course, "episode": int(k)}
+        row |= {c: float(g[c].iloc[0]) for c in UNSOLVED_CONDITIONS if c in g}
+        row["outcomes"] = ", ".join(f"{n} {o}" for o, n in g.outcome.value_counts().items())
+        row["median_distance_m"] = reached
+        row |= {f"{key}_there": v for key, v in terrain_at(course, reached).items()}
+        row["median_end_soc"] = float(g.end_soc.median())
+        rows.append(row)
+    return pd.DataFrame(rows, columns=list(UNSOLVED_COLUMNS))
+
+
+def completion_where_solved(episodes: pd.DataFrame) -> pd.DataFrame:
+    """Per policy: of the episodes at least one policy of the benchmark completes
+    (``solved``), how many it completes and the rate. Empty with fewer than two policies."""
+    if episodes.policy.nunique() < 2:
+        return pd.DataFrame()
+    best = episodes.groupby(["course", "episode"]).success.transform("max")
+    solved = episodes[best > 0]
+    rows = [{"policy": policy, "solved": len(g), "completed": int(g.success.sum()),
+             "rate": float(g.success.mean()) if len(g) else math.nan}
+            for policy, g in solved.groupby("policy", sort=False)]  # fmt: skip
+    return pd.DataFrame(rows)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from skidsteer_env.bench import BenchResult, stats
+from skidsteer_env.bench import BenchResult, analysis, stats
 from skidsteer_env.bench.plots import (
     intervals_figure,
     label,
@@ -27,14 +27,16 @@ TABLE_METRICS = ("success", "time_s", "cross_track_rms_m", "source_energy_kwh_pe
 
 def write_bench(result: BenchResult, out_dir: str | os.PathLike) -> Path:
     """bench.json, bench.csv, summary.csv, comparison.csv, weakness.csv, segments.csv,
-    bench.md and the figures into ``out_dir``."""
+    unsolved.csv (the episodes no policy completes), bench.md and the figures into
+    ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "bench.json", result.to_dict())
     tables = {"bench.csv": result.episodes, "summary.csv": result.summary,
               "comparison.csv": result.comparison, "weakness.csv": result.weakness,
               "segments.csv": result.segments, "aggregates.csv": result.aggregates,
-              "profiles.csv": result.profiles, "conditions.csv": result.conditions}  # fmt: skip
+              "profiles.csv": result.profiles, "conditions.csv": result.conditions,
+              "unsolved.csv": analysis.unsolved(result.episodes)}  # fmt: skip
     for name, table in tables.items():
         with atomic_path(out / name) as tmp:
             table.to_csv(tmp, index=False)
@@ -74,6 +76,9 @@ def markdown(result: BenchResult) -> str:
         parts.append(_comparison_md(result.comparison))
     if not result.conditions.empty:
         parts.append(_conditions_md(result.conditions))
+    solved = analysis.completion_where_solved(result.episodes)
+    if not solved.empty:
+        parts.append(_unsolved_md(analysis.unsolved(result.episodes), solved))
     if not result.weakness.empty:
         parts.append(_weakness_md(result.weakness))
     return "\n".join(parts)
@@ -159,6 +164,25 @@ def _conditions_md(table: pd.DataFrame) -> str:
         "Procedural cases by condition set (observation noise reaches every policy: a learned "
         "one in its observation, a tracker through a Kalman filter of the same sensors):\n\n"
         + _table(header, rows)
+    )
+
+
+def _unsolved_md(unsolved: pd.DataFrame, solved: pd.DataFrame) -> str:
+    """Each policy's completion of the episodes some policy completes, and the episodes no
+    policy completes: their conditions and where the policies ended."""
+    rates = "; ".join(f"{label(r.policy)} {r.completed}/{r.solved}" for r in solved.itertuples())
+    text = f"Completed, of the episodes at least one policy completes: {rates}.\n"
+    if unsolved.empty:
+        return text
+    rows = [[r.course, str(r.episode), f"{r.soil_strength:g}", f"{r.friction_scale:.2f}",
+             f"{r.mass_kg:.0f}", f"{r.start_soc:.2f}", r.outcomes, f"{r.median_distance_m:.0f}",
+             f"{r.soil_there}, grade {r.grade_there:.2f}, curvature {r.curvature_1_m_there:.3f}",
+             f"{r.median_end_soc:.2f}"] for r in unsolved.itertuples()]  # fmt: skip
+    header = ["course", "episode", "soil strength", "friction", "chassis kg", "start SOC",
+              "outcomes", "median m reached", "course there (1/m)", "end SOC"]  # fmt: skip
+    return (
+        f"{text}\n{len(unsolved)} episodes no policy completes (the conditions drawn for the "
+        "episode; the course where the policies' median episode ended):\n\n" + _table(header, rows)
     )
 
 

@@ -265,10 +265,25 @@ def _soft(course: Any, s: np.ndarray) -> np.ndarray:
     from skidsteer_env.terrain.soils import load_soils
 
     kinds = {name: soil.kind for name, soil in load_soils().items()}
+    return np.array([kinds.get(name, "hard") == "deformable" for name in _soils_at(course, s)])
+
+
+def _soils_at(course: Any, s: np.ndarray) -> list[str]:
+    """The course's soil (name) at arc lengths ``s`` (its soil segments; no blending)."""
     starts = np.array([seg.from_m for seg in course.config.soils])
     names = [seg.soil for seg in course.config.soils]
     index = np.clip(np.searchsorted(starts, s, side="right") - 1, 0, len(names) - 1)
-    return np.array([kinds.get(names[i], "hard") == "deformable" for i in index])
+    return [names[i] for i in index]
+
+
+def terrain_at(course: str, s: float) -> dict[str, Any]:
+    """The centreline of ``course`` at arc length ``s`` m: its soil, |grade| and |curvature|
+    (1/m) over the 10 m about ``s`` (:func:`_geometry`)."""
+    c = course_of(course)
+    at = np.array([min(max(float(s), 0.0), c.length_m)])
+    kappa, grade = _geometry(c, at)
+    return {"soil": _soils_at(c, at)[0], "grade": float(grade[0]),
+            "curvature_1_m": float(kappa[0])}  # fmt: skip
 
 
 def segments(
