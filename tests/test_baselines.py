@@ -165,3 +165,28 @@ def test_each_tuned_baseline_completes_a_procedural_course(policy):
     result = run_task(Task(policy, course, 0, 11), Settings((policy,), (course,), 1))
     assert result["row"]["outcome"] == "completed"
     assert result["row"]["cross_track_rms_m"] < 0.5
+
+
+def test_tuning_scores_each_setting_against_the_navigator_not_against_another_setting():
+    import pandas as pd
+
+    from skidsteer_env.bench import analysis
+    from skidsteer_env.bench.tuning import _overall
+
+    # two settings, 10 % and 20 % faster than the navigator on every episode (weight 0.4 on
+    # time): +0.04 and +0.08 against the navigator, whatever else the comparison holds
+    rows = []
+    for k in range(8):
+        for policy, scale in (("navigator", 1.0), ("mpc:a=1", 0.9), ("mpc:a=2", 0.8)):
+            rows.append({"policy": policy, "course": "c", "episode": k, "success": 1.0,
+                         "outcome": "completed", "time_s": 100.0 * scale * (1 + 0.01 * k),
+                         "target_time_s": 10.0, "cross_track_rms_m": 0.05,
+                         "source_energy_kwh_per_km": 2.0})  # fmt: skip
+    episodes = pd.DataFrame(rows)
+    for m in analysis.METRICS:
+        if m not in episodes:
+            episodes[m] = 1.0
+    episodes = analysis.add_composite(episodes.drop(columns="composite"))
+    scores = _overall(SimpleNamespace(comparison=analysis.comparison(episodes, seed=0)))
+    assert scores["mpc:a=1"]["delta"] == pytest.approx(0.04, abs=2e-3)
+    assert scores["mpc:a=2"]["delta"] == pytest.approx(0.08, abs=2e-3)

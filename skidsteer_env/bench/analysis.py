@@ -256,13 +256,20 @@ def unsolved(episodes: pd.DataFrame) -> pd.DataFrame:
             continue
         reached = float(g.distance_m.median())
         row = {"course": course, "episode": int(k)}
-        row |= {c: float(g[c].iloc[0]) for c in UNSOLVED_CONDITIONS if c in g}
+        row |= {c: _first(g[c]) for c in UNSOLVED_CONDITIONS if c in g}
         row["outcomes"] = ", ".join(f"{n} {o}" for o, n in g.outcome.value_counts().items())
         row["median_distance_m"] = reached
         row |= {f"{key}_there": v for key, v in terrain_at(course, reached).items()}
         row["median_end_soc"] = float(g.end_soc.median())
         rows.append(row)
     return pd.DataFrame(rows, columns=list(UNSOLVED_COLUMNS))
+
+
+def _first(values: pd.Series) -> float:
+    """The first recorded value of an episode's condition (the policies share it; a tracker
+    records no observation noise of its own)."""
+    known = values.dropna()
+    return float(known.iloc[0]) if not known.empty else math.nan
 
 
 def completion_where_solved(episodes: pd.DataFrame) -> pd.DataFrame:

@@ -106,7 +106,7 @@ def policy_name(baseline: str, settings: dict[str, float]) -> str:
 def _overall(result) -> dict[str, dict[str, float]]:
     """Per policy: the overall paired composite difference from the navigator and interval."""
     table = result.comparison
-    rows = table[table.course == "overall"]
+    rows = table[(table.course == "overall") & (table.versus == REFERENCE)]
     return {r.policy: {"delta": r.delta, "ci_low": r.delta_ci_low, "ci_high": r.delta_ci_high,
                        "p_improvement": r.p_improvement} for r in rows.itertuples()}  # fmt: skip
 
