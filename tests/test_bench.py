@@ -335,7 +335,32 @@ def test_episodes_no_policy_completes_are_listed_with_the_course_where_they_ende
     xy = c.points_at(np.array([170.0]))
     assert row.soil_there == c.soil_map.soil_names[int(c.soil_map.dominant(xy[:, 0], xy[:, 1])[0])]
     rise = c.elevation_at(np.array([175.0])) - c.elevation_at(np.array([165.0]))
-    assert row.grade_there == pytest.approx(abs(float(rise[0])) / 10.0)
+    assert row.grade_there == pytest.approx(float(rise[0]) / 10.0)
     solved = analysis.completion_where_solved(episodes).set_index("policy")
     assert solved.loc["a"].tolist()[:2] == [2, 2] and solved.loc["navigator"].tolist()[:2] == [2, 1]
     assert analysis.unsolved(episodes[episodes.policy == "a"]).empty  # one policy: no claim
+
+
+@pytest.mark.slow("the climb event three times, 30 s of simulation each")
+def test_the_climb_where_policies_stopped_goes_up_a_gentle_grade_and_not_up_a_wall_of_clay():
+    from types import SimpleNamespace
+
+    from skidsteer_env.bench.feasibility import climb_where_stopped
+
+    def stop(soil: str, grade: float, strength: float = 1.0, soc: float = 0.6):
+        return SimpleNamespace(
+            soil_there=soil,
+            grade_there=grade,
+            mass_kg=7000.0,
+            soil_strength=strength,
+            friction_scale=1.0,
+            median_end_soc=soc,
+        )
+
+    gentle = climb_where_stopped(stop("asphalt", 0.05))
+    assert gentle["climb_go"] and gentle["climb_speed_m_s"] == pytest.approx(1.0, rel=0.1)
+    wall = climb_where_stopped(stop("clay", 0.4, strength=0.7))
+    assert wall["climb_go"] is False and wall["climb_limit"] == "traction"
+    below_floor = climb_where_stopped(stop("asphalt", 0.05, soc=0.3))  # the genset alone
+    assert below_floor["climb_go"]
+    assert climb_where_stopped(stop("clay", -0.1))["climb_go"] is None  # downhill: no climb

@@ -7,6 +7,7 @@ today's output into the docs instead."""
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 from collections.abc import Callable
@@ -221,7 +222,7 @@ def _versus_row(baseline: str) -> str:
 
 
 UNSOLVED_COLUMNS = ("episode", "soil strength", "friction", "chassis kg", "start SOC", "outcomes",
-                    "median m reached", "course there", "end SOC")  # fmt: skip
+                    "median m reached", "course there", "end SOC", "climb event there")  # fmt: skip
 COMPLETION_COLUMNS = ("policy", "completed", "of the episodes some policy completes")
 
 
@@ -236,15 +237,26 @@ def _unsolved_keys() -> tuple[str, ...]:
     return tuple(_episode_key(c, k) for (c, k), v in best.items() if v == 0)
 
 
-def _unsolved_row(key: str) -> str:
-    """docs/RL.md: an episode no policy of the whole suite completes, and where they ended."""
+@functools.lru_cache(maxsize=1)
+def _suite_unsolved():
+    """The whole suite's unsolved table with the climb event where they stopped (a minute)."""
     from skidsteer_env.bench import analysis
+    from skidsteer_env.bench.feasibility import with_climbs
 
-    table = analysis.unsolved(_report_frame(SUITE, "bench.csv"))
+    return with_climbs(analysis.unsolved(_report_frame(SUITE, "bench.csv")))
+
+
+def _unsolved_row(key: str) -> str:
+    """docs/RL.md: an episode no policy of the whole suite completes, where they ended and
+    whether the gradeability event climbs it there."""
+    from skidsteer_env.bench.feasibility import climb_words
+
+    table = _suite_unsolved()
     r = next(r for r in table.itertuples() if _episode_key(r.course, r.episode) == key)
     cells = (key, f"{r.soil_strength:g}", f"{r.friction_scale:.2f}", f"{r.mass_kg:.0f}",
              f"{r.start_soc:.2f}", r.outcomes, f"{r.median_distance_m:.0f}",
-             f"{r.soil_there}, grade {r.grade_there:.2f}", f"{r.median_end_soc:.2f}")  # fmt: skip
+             f"{r.soil_there}, grade {r.grade_there:+.2f}", f"{r.median_end_soc:.2f}",
+             climb_words(r))  # fmt: skip
     return "| " + " | ".join(cells) + " |"
 
 

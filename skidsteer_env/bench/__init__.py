@@ -20,7 +20,8 @@ SOC). The composite score is documented in ``stats``.
 Writes (``output.write_bench``): ``bench.json`` (everything, with the package version, command
 line and settings), ``bench.csv`` (one row per episode), ``summary.csv`` (policy x course x
 metric with intervals), ``comparison.csv``, ``weakness.csv``, ``segments.csv``,
-``unsolved.csv`` (the episodes no policy completes, and the course where they ended), ``bench.md``
+``unsolved.csv`` (the episodes no policy completes, the course where they ended and whether the
+gradeability event climbs it there: ``feasibility``), ``bench.md``
 and the figures ``metrics.png``, ``outcomes.png``, ``weakness.png``; a progress bar (metres
 driven) goes to stderr. ``episodes/`` holds one file per finished episode as it ends
 (``store``): a benchmark stopped part way and run again with the same output folder drives only
@@ -75,6 +76,7 @@ class BenchResult:
     aggregates: pd.DataFrame  # rliable's median, IQM, mean, optimality gap of the composite
     profiles: pd.DataFrame  # performance profiles of the composite
     conditions: pd.DataFrame  # a suite's procedural cases by condition set
+    unsolved: pd.DataFrame  # the episodes no policy completes, with the climb event there
 
     def to_dict(self) -> dict[str, Any]:
         """Everything but the segments, for ``bench.json``."""
@@ -91,7 +93,7 @@ class BenchResult:
             "scores": analysis.scores(self.episodes),
             "summary": _records(self.summary), "comparison": _records(self.comparison),
             "weakness": _records(self.weakness), "aggregates": _records(self.aggregates),
-            "conditions": _records(self.conditions),
+            "conditions": _records(self.conditions), "unsolved": _records(self.unsolved),
             "episodes": _records(self.episodes),
         }  # fmt: skip
 
@@ -121,12 +123,15 @@ def bench(
         for r in results for s in r["segments"]
     ])  # fmt: skip
     table, gains = weakness.weakness(episodes, segments, settings.segment_m, settings.seed)
+    from skidsteer_env.bench.feasibility import with_climbs
+
     return BenchResult(
         settings, run_metadata("prototype", None, command_line) | {"jobs": jobs}, episodes,
         segments, analysis.summary(episodes, settings.seed),
         analysis.comparison(episodes, settings.seed), table, gains,
         analysis.aggregates(episodes, settings.seed), analysis.profiles(episodes, settings.seed),
         analysis.by_condition_set(episodes, settings.seed),
+        with_climbs(analysis.unsolved(episodes)),
     )  # fmt: skip
 
 

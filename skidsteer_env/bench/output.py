@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from skidsteer_env.bench import BenchResult, analysis, stats
+from skidsteer_env.bench.feasibility import CRAWL_M_S, climb_words
 from skidsteer_env.bench.plots import (
     intervals_figure,
     label,
@@ -36,7 +37,7 @@ def write_bench(result: BenchResult, out_dir: str | os.PathLike) -> Path:
               "comparison.csv": result.comparison, "weakness.csv": result.weakness,
               "segments.csv": result.segments, "aggregates.csv": result.aggregates,
               "profiles.csv": result.profiles, "conditions.csv": result.conditions,
-              "unsolved.csv": analysis.unsolved(result.episodes)}  # fmt: skip
+              "unsolved.csv": result.unsolved}  # fmt: skip
     for name, table in tables.items():
         with atomic_path(out / name) as tmp:
             table.to_csv(tmp, index=False)
@@ -78,7 +79,7 @@ def markdown(result: BenchResult) -> str:
         parts.append(_conditions_md(result.conditions))
     solved = analysis.completion_where_solved(result.episodes)
     if not solved.empty:
-        parts.append(_unsolved_md(analysis.unsolved(result.episodes), solved))
+        parts.append(_unsolved_md(result.unsolved, solved))
     if not result.weakness.empty:
         parts.append(_weakness_md(result.weakness))
     return "\n".join(parts)
@@ -177,12 +178,15 @@ def _unsolved_md(unsolved: pd.DataFrame, solved: pd.DataFrame) -> str:
     rows = [[r.course, str(r.episode), f"{r.soil_strength:g}", f"{r.friction_scale:.2f}",
              f"{r.mass_kg:.0f}", f"{r.start_soc:.2f}", r.outcomes, f"{r.median_distance_m:.0f}",
              f"{r.soil_there}, grade {r.grade_there:.2f}, curvature {r.curvature_1_m_there:.3f}",
-             f"{r.median_end_soc:.2f}"] for r in unsolved.itertuples()]  # fmt: skip
+             f"{r.median_end_soc:.2f}", climb_words(r)] for r in unsolved.itertuples()]  # fmt: skip
     header = ["course", "episode", "soil strength", "friction", "chassis kg", "start SOC",
-              "outcomes", "median m reached", "course there (1/m)", "end SOC"]  # fmt: skip
+              "outcomes", "median m reached", "course there (1/m)", "end SOC",
+              "climb event there"]  # fmt: skip
     return (
         f"{text}\n{len(unsolved)} episodes no policy completes (the conditions drawn for the "
-        "episode; the course where the policies' median episode ended):\n\n" + _table(header, rows)
+        "episode; the course where the policies' median episode ended; the gradeability event "
+        f"there, a {CRAWL_M_S:g} m/s crawl up a plane of that grade and ground at that charge, "
+        "GO when it makes good half the speed):\n\n" + _table(header, rows)
     )
 
 

@@ -277,12 +277,14 @@ def _soils_at(course: Any, s: np.ndarray) -> list[str]:
 
 
 def terrain_at(course: str, s: float) -> dict[str, Any]:
-    """The centreline of ``course`` at arc length ``s`` m: its soil, |grade| and |curvature|
-    (1/m) over the 10 m about ``s`` (:func:`_geometry`)."""
+    """The centreline of ``course`` at arc length ``s`` m, over the 10 m about it: its soil, its
+    grade (rise over run, + uphill in the direction of travel) and |curvature| (1/m)."""
     c = course_of(course)
-    at = np.array([min(max(float(s), 0.0), c.length_m)])
-    kappa, grade = _geometry(c, at)
-    return {"soil": _soils_at(c, at)[0], "grade": float(grade[0]),
+    at = min(max(float(s), 0.0), c.length_m)
+    lo, hi = max(at - 5.0, 0.0), min(at + 5.0, c.length_m)
+    rise = c.elevation_at(np.array([hi])) - c.elevation_at(np.array([lo]))
+    kappa, _ = _geometry(c, np.array([at]))
+    return {"soil": _soils_at(c, np.array([at]))[0], "grade": float(rise[0]) / max(hi - lo, 1e-6),
             "curvature_1_m": float(kappa[0])}  # fmt: skip
 
 

@@ -185,14 +185,23 @@ def drive_on_plane(
     controller: DriveCommand | Any,
     sim: SimConfig | None = None,
     strength: float = 1.0,
+    *,
+    friction: float = 1.0,
+    soc: float | None = None,
 ) -> tuple[Any, dict, float]:
     """Start the vehicle at ``speed`` on a plane ``(rising towards heading rad, slope deg)`` of
     ``soil_name`` and drive it with ``controller`` (a command, or a function of the simulator
     called every 5 substeps) for ``duration`` s or until it overturns: ``(signals, energy,
-    largest tilt from the plane in deg)``."""
+    largest tilt from the plane in deg)``. ``friction``: hard-ground friction times;
+    ``soc``: the battery's state of charge at the start (None: the pack's own)."""
     s = make_slope_simulator(vehicle, soil_name, plane[0], plane[1], sim or SimConfig(), strength)
     try:
+        if friction != 1.0:
+            s.set_friction_scale(friction)
         place_on_plane(s, speed)
+        if soc is not None and s.power is not None:
+            s.power.reset(soc=soc)
+            s.reset_energy()
         s.start_recording()
         tilt = _Tilt()
         s.run(duration, controller, control_every=5, stop=HealthGuard(tilt))
@@ -210,14 +219,19 @@ def climb(
     duration: float = 4.0,
     sim: SimConfig | None = None,
     strength: float = 1.0,
+    *,
+    friction: float = 1.0,
+    soc: float | None = None,
 ) -> dict[str, Any]:
     """Up a plane of ``slope_deg`` at ``speed`` (m/s) for ``duration`` s: speed made good,
-    GO/NO-GO, what limited it, energy per km (module docstring)."""
+    GO/NO-GO, what limited it, energy per km (module docstring); ``friction`` and ``soc`` as
+    :func:`drive_on_plane`'s."""
     wheel = speed / vehicle.tire.radius
     command = DriveCommand.speeds(wheel, wheel)
     sig, energy, tilt = drive_on_plane(
-        vehicle, soil_name, (0.0, slope_deg), speed, duration, command, sim, strength
-    )
+        vehicle, soil_name, (0.0, slope_deg), speed, duration, command, sim, strength,
+        friction=friction, soc=soc,
+    )  # fmt: skip
     along = _along(sig, 0.0, slope_deg)
     return _reduce(sig, along, speed, energy, tilt, wheel) | {"event": "climb"}
 
