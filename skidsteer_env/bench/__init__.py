@@ -37,6 +37,7 @@ from typing import Any
 import pandas as pd
 
 from skidsteer_env.bench import analysis, weakness
+from skidsteer_env.bench.feasibility import with_climbs
 from skidsteer_env.bench.protocol import (
     DEFAULT_RANDOMISE,
     DEFAULT_START,
@@ -123,8 +124,6 @@ def bench(
         for r in results for s in r["segments"]
     ])  # fmt: skip
     table, gains = weakness.weakness(episodes, segments, settings.segment_m, settings.seed)
-    from skidsteer_env.bench.feasibility import with_climbs
-
     return BenchResult(
         settings, run_metadata("prototype", None, command_line) | {"jobs": jobs}, episodes,
         segments, analysis.summary(episodes, settings.seed),

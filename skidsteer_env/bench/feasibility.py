@@ -5,9 +5,10 @@ climb event of :mod:`skidsteer_env.scenarios.mobility` (the NRMM's gradeability 
 up a plane at a crawl, wheel speeds held, GO when the speed made good over the last half is at
 least half the asked one) on the soil where the policies' median episode ended, at the grade
 there, with the episode's chassis mass, soil strength, hard-ground friction and the state of
-charge the policies ended with. The run starts from rest for the genset (it ramps up at the
-power management's rate, :data:`DURATION_S` is long enough for it to reach the crawl's power),
-so a charge below the battery's floor is tested as it is: the genset alone.
+charge the policies ended with (on the prototype: other vehicle overrides of a case are not
+in the episode's record, so not carried). The run starts from rest for the genset (it ramps up
+at the power management's rate, :data:`DURATION_S` is long enough for it to reach the crawl's
+power), so a charge below the battery's floor is tested as it is: the genset alone.
 
 GO says a straight crawl climbs the grade on that ground in those conditions: the episode is
 not shown infeasible there, the policies stopped for another reason (too fast, turning on the
