@@ -190,3 +190,57 @@ def test_tuning_scores_each_setting_against_the_navigator_not_against_another_se
     scores = _overall(SimpleNamespace(comparison=analysis.comparison(episodes, seed=0)))
     assert scores["mpc:a=1"]["delta"] == pytest.approx(0.04, abs=2e-3)
     assert scores["mpc:a=2"]["delta"] == pytest.approx(0.08, abs=2e-3)
+
+
+def test_the_smooth_heading_follows_an_arc_where_the_segment_heading_steps():
+    radius, spacing = 25.0, 1.0
+    angles = np.arange(0.0, 1.5, spacing / radius)
+    path = Path(radius * np.c_[np.sin(angles), 1.0 - np.cos(angles)])
+    s = np.linspace(2.0, path.length - 2.0, 400)
+    tangent = s / radius  # an arc from heading 0: the tangent turns 1/R per metre
+    stepped = np.array([path.heading_at(x) for x in s])
+    smooth = np.array([path.smooth_heading_at(x) for x in s])
+    assert np.max(np.abs(stepped - tangent)) > 0.3 * spacing / radius  # off by up to half a step
+    assert np.max(np.abs(smooth - tangent)) < 0.05 * spacing / radius
+    at = path.s[5]  # across a waypoint: the segment heading jumps, the smooth one does not
+    jump = abs(path.smooth_heading_at(at + 1e-6) - path.smooth_heading_at(at - 1e-6))
+    assert jump < 1e-5 and abs(path.heading_at(at + 1e-6) - path.heading_at(at - 1e-6)) > 0.03
+
+
+def _torque_steps_and_tracking(policy: str, course: str, metres: float) -> tuple[float, float]:
+    """Step-to-step std of the side torques (of the maximum) and cross-track RMS (m) of
+    ``policy`` over the first ``metres`` of ``course``, through the benchmark's episode."""
+    import dataclasses
+
+    from skidsteer_env.bench import Settings
+    from skidsteer_env.bench.protocol import Task, episode_seed, make_env
+
+    settings = dataclasses.replace(Settings((policy,), (course,), 1), max_distance=metres)
+    env, tracker = make_env(Task(policy, course, 0, episode_seed(0, course, 0)), settings)
+    try:
+        obs, _ = env.reset(seed=episode_seed(0, course, 0))
+        actions, errors, done, start = [], [], False, True
+        while not done:
+            action, _ = tracker.predict(obs, None, np.array([start]), True)
+            obs, _, terminated, truncated, info = env.step(action)
+            actions.append(action)
+            errors.append(info["cross_track_m"])
+            done, start = terminated or truncated, False
+        assert info["outcome"] == "completed"
+    finally:
+        env.close()
+    return float(np.diff(np.array(actions), axis=0).std()), float(
+        np.sqrt(np.mean(np.square(errors)))
+    )
+
+
+@pytest.mark.slow("drives the MPC twice over 200 m of a procedural training course")
+def test_an_mpc_that_models_its_yaw_loop_as_fast_as_it_is_and_a_smooth_heading_stops_chattering():
+    course = "procedural:12345:0.6:400"  # a training-range seed
+    kp = MpcConfig().yaw_rate_kp
+    plain = _torque_steps_and_tracking("mpc", course, 200.0)
+    smooth = _torque_steps_and_tracking(
+        f"mpc:yaw_time_constant={1.0 / (3.0 * kp):.5f},smooth_heading=true", course, 200.0
+    )
+    assert smooth[0] < 0.5 * plain[0]  # the torque no longer swings from step to step
+    assert smooth[1] <= 1.1 * plain[1]  # and the tracking is no worse

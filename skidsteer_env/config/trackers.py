@@ -56,3 +56,9 @@ class MpcConfig(NavigatorConfig):
         4.0, gt=0, le=20, description="bound on v u of the plan, m/s^2"
     )
     solver_max_iter: int = Field(200, ge=10, le=10000, description="OSQP iterations a solve")
+    yaw_time_constant: float | None = Field(
+        None, gt=0.01, le=5, description="tau of the model's yaw-rate response, s (None: 1/kp)"
+    )
+    smooth_heading: bool = Field(
+        False, description="heading error from the path's tangent interpolated between segments"
+    )

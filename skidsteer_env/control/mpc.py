@@ -16,7 +16,11 @@ psi = yaw - path heading (rad) and yaw rate r (rad/s), driven by the commanded y
   a wheel at x slides at r (x - x_icr) and sum_i C_y,i r x_icr / v = m v r gives
   x_icr = m v^2 / C_y, scaled by ``slip_scale`` (soft soil, sliding tires: larger).
 * tau = 1 / ``yaw_rate_kp``: the yaw-rate PI loop with the turning feed-forward makes
-  dr/dt ~ kp (u - r) (``Navigator.rate_loops``), which the plan must see to be honest.
+  dr/dt ~ kp (u - r) (``Navigator.rate_loops``), which the plan must see to be honest;
+  ``yaw_time_constant`` sets tau itself (the loop with its feed-forward can answer faster
+  than 1/kp: a model slower than the loop over-asks and the command swings).
+* psi uses the path's segment heading, which steps at every waypoint; ``smooth_heading``
+  takes the tangent interpolated between segments instead (``Path.smooth_heading_at``).
 * Linearised about the path (e = psi = 0, r = r_path = kappa v) at the speeds v_k and
   curvatures kappa_k predicted along the horizon (v_k: the present speed target, which looks
   ahead for curves, approached at the speed loop's acceleration limits), discretised per
@@ -73,7 +77,8 @@ class LinearModelMPC(SteeringTracker):
         cfg = self.cfg
         v, kappa = self._horizon(proj.s, float(state.velocity_body[0]), v_ref)
         x_icr = cfg.slip_scale * self.mass * v * v / self._lateral_stiffness
-        x0 = np.array([proj.lateral, wrap_angle(float(state.rpy[2]) - proj.heading),
+        heading = self.path.smooth_heading_at(proj.s) if cfg.smooth_heading else proj.heading
+        x0 = np.array([proj.lateral, wrap_angle(float(state.rpy[2]) - heading),
                        float(state.omega_body[2])])  # fmt: skip
         u_max = np.minimum(cfg.max_yaw_rate, cfg.max_lateral_accel / v)
         u_prev = min(max(self._u_prev, -u_max[0]), u_max[0])
@@ -100,6 +105,13 @@ class LinearModelMPC(SteeringTracker):
         v = np.maximum(np.minimum(steps, v_ref) if rate > 0 else np.maximum(steps, v_ref), V_FLOOR)
         s_k = s0 + np.concatenate(([0.0], np.cumsum(v[:-1]) * h))
         return v, self.curvature_at(s_k)
+
+
+def model_time_constant(cfg: MpcConfig) -> float:
+    """tau (s) of the model's yaw-rate response: ``yaw_time_constant``, else 1 / yaw_rate_kp."""
+    if cfg.yaw_time_constant is not None:
+        return float(cfg.yaw_time_constant)
+    return 1.0 / max(cfg.yaw_rate_kp, 1e-3)
 
 
 class _TrackingQP:
@@ -182,7 +194,7 @@ class _TrackingQP:
 
     def _values(self, v, kappa, x_icr) -> np.ndarray:
         """The matrix entries in :meth:`_pattern`'s order, with the per-step offsets c_k."""
-        h, tau = self.cfg.horizon_step, 1.0 / max(self.cfg.yaw_rate_kp, 1e-3)
+        h, tau = self.cfg.horizon_step, model_time_constant(self.cfg)
         n = self.n
         a = np.zeros((n, NX, NX))
         a[:, 0, 1], a[:, 0, 2] = v, -x_icr
