@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from skidsteer_env.bench.output import UNSOLVED_HEADER, unsolved_cells
 from skidsteer_env.cli import main
 from skidsteer_env.courses import COURSE_IDS
 from skidsteer_env.courses.suites import load_suite
@@ -221,8 +222,7 @@ def _versus_row(baseline: str) -> str:
     return "| " + " | ".join([baseline, *_paired_cells("ppo_pure_filtered", baseline)]) + " |"
 
 
-UNSOLVED_COLUMNS = ("episode", "soil strength", "friction", "chassis kg", "start SOC", "outcomes",
-                    "median m reached", "course there", "end SOC", "climb event there")  # fmt: skip
+UNSOLVED_COLUMNS = ("episode", *UNSOLVED_HEADER)
 COMPLETION_COLUMNS = ("policy", "completed", "of the episodes some policy completes")
 
 
@@ -232,9 +232,11 @@ def _episode_key(course: str, episode: int) -> str:
 
 def _unsolved_keys() -> tuple[str, ...]:
     """The whole suite's episodes no policy completes (the cheap part: no course loaded)."""
+    from skidsteer_env.bench.analysis import solved_by_any
+
     frame = _report_frame(SUITE, "bench.csv")
-    best = frame.groupby(["course", "episode"], sort=False)["success"].max()
-    return tuple(_episode_key(c, k) for (c, k), v in best.items() if v == 0)
+    failed = frame[~solved_by_any(frame)].drop_duplicates(["course", "episode"])
+    return tuple(_episode_key(c, k) for c, k in zip(failed.course, failed.episode, strict=True))
 
 
 @functools.lru_cache(maxsize=1)
@@ -248,16 +250,10 @@ def _suite_unsolved():
 
 def _unsolved_row(key: str) -> str:
     """docs/RL.md: an episode no policy of the whole suite completes, where they ended and
-    whether the gradeability event climbs it there."""
-    from skidsteer_env.bench.feasibility import climb_words
-
+    whether the gradeability event climbs it there (the cells of the report's own table)."""
     table = _suite_unsolved()
     r = next(r for r in table.itertuples() if _episode_key(r.course, r.episode) == key)
-    cells = (key, f"{r.soil_strength:g}", f"{r.friction_scale:.2f}", f"{r.mass_kg:.0f}",
-             f"{r.start_soc:.2f}", r.outcomes, f"{r.median_distance_m:.0f}",
-             f"{r.soil_there}, grade {r.grade_there:+.2f}", f"{r.median_end_soc:.2f}",
-             climb_words(r))  # fmt: skip
-    return "| " + " | ".join(cells) + " |"
+    return "| " + " | ".join([key, *unsolved_cells(r)]) + " |"
 
 
 def _completion_row(policy: str) -> str:

@@ -241,6 +241,12 @@ UNSOLVED_COLUMNS = (
 )  # fmt: skip
 
 
+def solved_by_any(episodes: pd.DataFrame) -> pd.Series:
+    """Per episode row: whether some policy of the benchmark completes that episode (same
+    course, same episode number)."""
+    return episodes.groupby(["course", "episode"], sort=False).success.transform("max") > 0
+
+
 def unsolved(episodes: pd.DataFrame) -> pd.DataFrame:
     """The episodes (course, episode) no policy of the benchmark completes, one row each: the
     drawn conditions, how the policies ended (``outcomes``: counts), the median distance they
@@ -249,11 +255,11 @@ def unsolved(episodes: pd.DataFrame) -> pd.DataFrame:
     end. Empty with fewer than two policies (then "no policy" is the one policy's failures)."""
     from skidsteer_env.bench.protocol import terrain_at
 
+    if episodes.policy.nunique() < 2:
+        return pd.DataFrame(columns=list(UNSOLVED_COLUMNS))
     rows = []
-    several = episodes.policy.nunique() >= 2
-    for (course, k), g in episodes.groupby(["course", "episode"], sort=False):
-        if not several or g.success.max() > 0:
-            continue
+    failed = episodes[~solved_by_any(episodes)]
+    for (course, k), g in failed.groupby(["course", "episode"], sort=False):
         reached = float(g.distance_m.median())
         row = {"course": course, "episode": int(k)}
         row |= {c: _first(g[c]) for c in UNSOLVED_CONDITIONS if c in g}
@@ -277,8 +283,7 @@ def completion_where_solved(episodes: pd.DataFrame) -> pd.DataFrame:
     (``solved``), how many it completes and the rate. Empty with fewer than two policies."""
     if episodes.policy.nunique() < 2:
         return pd.DataFrame()
-    best = episodes.groupby(["course", "episode"]).success.transform("max")
-    solved = episodes[best > 0]
+    solved = episodes[solved_by_any(episodes)]
     rows = [{"policy": policy, "solved": len(g), "completed": int(g.success.sum()),
              "rate": float(g.success.mean()) if len(g) else math.nan}
             for policy, g in solved.groupby("policy", sort=False)]  # fmt: skip

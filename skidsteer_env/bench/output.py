@@ -175,19 +175,27 @@ def _unsolved_md(unsolved: pd.DataFrame, solved: pd.DataFrame) -> str:
     text = f"Completed, of the episodes at least one policy completes: {rates}.\n"
     if unsolved.empty:
         return text
-    rows = [[r.course, str(r.episode), f"{r.soil_strength:g}", f"{r.friction_scale:.2f}",
-             f"{r.mass_kg:.0f}", f"{r.start_soc:.2f}", r.outcomes, f"{r.median_distance_m:.0f}",
-             f"{r.soil_there}, grade {r.grade_there:.2f}, curvature {r.curvature_1_m_there:.3f}",
-             f"{r.median_end_soc:.2f}", climb_words(r)] for r in unsolved.itertuples()]  # fmt: skip
-    header = ["course", "episode", "soil strength", "friction", "chassis kg", "start SOC",
-              "outcomes", "median m reached", "course there (1/m)", "end SOC",
-              "climb event there"]  # fmt: skip
+    rows = [[r.course, str(r.episode), *unsolved_cells(r)] for r in unsolved.itertuples()]
+    header = ["course", "episode", *UNSOLVED_HEADER]
     return (
         f"{text}\n{len(unsolved)} episodes no policy completes (the conditions drawn for the "
         "episode; the course where the policies' median episode ended; the gradeability event "
         f"there, a {CRAWL_M_S:g} m/s crawl up a plane of that grade and ground at that charge, "
         "GO when it makes good half the speed):\n\n" + _table(header, rows)
     )
+
+
+UNSOLVED_HEADER = ("soil strength", "friction", "chassis kg", "start SOC", "outcomes",
+                   "median m reached", "course there (1/m)", "end SOC",
+                   "climb event there")  # fmt: skip
+
+
+def unsolved_cells(r) -> list[str]:
+    """An unsolved episode's cells after its course and episode (:data:`UNSOLVED_HEADER`)."""
+    return [f"{r.soil_strength:g}", f"{r.friction_scale:.2f}", f"{r.mass_kg:.0f}",
+            f"{r.start_soc:.2f}", r.outcomes, f"{r.median_distance_m:.0f}",
+            f"{r.soil_there}, grade {r.grade_there:+.2f}, curvature {r.curvature_1_m_there:.3f}",
+            f"{r.median_end_soc:.2f}", climb_words(r)]  # fmt: skip
 
 
 def _aggregates_md(table: pd.DataFrame) -> str:
