@@ -167,17 +167,16 @@ def test_each_tuned_baseline_completes_a_procedural_course(policy):
     assert result["row"]["cross_track_rms_m"] < 0.5
 
 
-def test_tuning_scores_each_setting_against_the_navigator_not_against_another_setting():
+def _faster_than_the_navigator(scales: dict[str, float]):
+    """A comparison of policies ``scales`` times the navigator's time on every episode (weight
+    0.4 on time: 10 % faster is +0.04), whatever else the comparison holds."""
     import pandas as pd
 
     from skidsteer_env.bench import analysis
-    from skidsteer_env.bench.tuning import _overall
 
-    # two settings, 10 % and 20 % faster than the navigator on every episode (weight 0.4 on
-    # time): +0.04 and +0.08 against the navigator, whatever else the comparison holds
     rows = []
     for k in range(8):
-        for policy, scale in (("navigator", 1.0), ("mpc:a=1", 0.9), ("mpc:a=2", 0.8)):
+        for policy, scale in ({"navigator": 1.0} | scales).items():
             rows.append({"policy": policy, "course": "c", "episode": k, "success": 1.0,
                          "outcome": "completed", "time_s": 100.0 * scale * (1 + 0.01 * k),
                          "target_time_s": 10.0, "cross_track_rms_m": 0.05,
@@ -187,9 +186,26 @@ def test_tuning_scores_each_setting_against_the_navigator_not_against_another_se
         if m not in episodes:
             episodes[m] = 1.0
     episodes = analysis.add_composite(episodes.drop(columns="composite"))
-    scores = _overall(SimpleNamespace(comparison=analysis.comparison(episodes, seed=0)))
+    return SimpleNamespace(comparison=analysis.comparison(episodes, seed=0))
+
+
+def test_tuning_scores_each_setting_against_the_navigator_not_against_another_setting():
+    from skidsteer_env.bench.tuning import _overall
+
+    scores = _overall(_faster_than_the_navigator({"mpc:a=1": 0.9, "mpc:a=2": 0.8}))
     assert scores["mpc:a=1"]["delta"] == pytest.approx(0.04, abs=2e-3)
     assert scores["mpc:a=2"]["delta"] == pytest.approx(0.08, abs=2e-3)
+
+
+def test_the_best_tuning_point_is_shipped_only_if_it_beats_the_defaults_on_fresh_seeds():
+    from skidsteer_env.bench.tuning import kept
+
+    worse = _faster_than_the_navigator({"mpc": 0.8, "mpc:a=1": 0.9})
+    name, gain = kept(worse, "mpc:a=1", "mpc")
+    assert name == "mpc" and gain["delta"] == pytest.approx(-0.04, abs=2e-3)
+    better = _faster_than_the_navigator({"mpc": 0.9, "mpc:a=1": 0.8})
+    assert kept(better, "mpc:a=1", "mpc")[0] == "mpc:a=1"
+    assert kept(better, "mpc", "mpc") == ("mpc", None)
 
 
 def test_the_smooth_heading_follows_an_arc_where_the_segment_heading_steps():

@@ -13,7 +13,7 @@ import pytest
 
 from skidsteer_env.bench import Settings, bench, runner
 from skidsteer_env.bench.protocol import tasks
-from skidsteer_env.bench.store import EpisodeStore, policy_digest
+from skidsteer_env.bench.store import PACK, EpisodeStore, policy_digest
 
 RESIDUAL = Path(__file__).parents[1] / "assets/policies/ppo_residual"
 
@@ -98,3 +98,28 @@ def test_a_policy_linking_another_model_beside_its_own_config_is_another_policy(
     (linked / "model.zip").symlink_to(base / "model.zip")
     (linked / "config.yaml").write_text("env: {state_estimator: true}\n")
     assert policy_digest(str(linked / "model.zip")) != policy_digest(str(base / "model.zip"))
+
+
+@pytest.mark.slow("a benchmark rebuilt from its pack, and given a second policy")
+def test_a_report_kept_without_its_episode_files_is_rebuilt_from_its_pack(tmp_path, monkeypatch):
+    settings = Settings(("navigator",), ("flat",), episodes=2, max_distance=20.0, seed=2)
+    first = bench(settings, out_dir=tmp_path)
+    shutil.rmtree(tmp_path / "episodes")  # the folder as kept in git: the pack only
+    driven = _counting(monkeypatch)
+    rebuilt = bench(settings, out_dir=tmp_path)
+    assert driven == []
+    pd.testing.assert_frame_equal(rebuilt.episodes, first.episodes)
+    pd.testing.assert_frame_equal(rebuilt.segments, first.segments)
+    # another policy beside it: only its episodes are driven, and the pack holds both
+    both = replace(settings, policies=("navigator", "navigator:slip_limit=0.5"))
+    bench(both, out_dir=tmp_path)
+    assert sorted(driven) == [("navigator:slip_limit=0.5", "flat", k) for k in range(2)]
+    shutil.rmtree(tmp_path / "episodes")
+    store = EpisodeStore(tmp_path, both)
+    assert len(store.packed()) == 4
+    # a pack cut short is not read (the episodes are driven again)
+    (tmp_path / PACK).write_bytes((tmp_path / PACK).read_bytes()[:200])
+    assert EpisodeStore(tmp_path, both).packed() == {}
+    driven.clear()
+    bench(settings, out_dir=tmp_path)
+    assert len(driven) == 2

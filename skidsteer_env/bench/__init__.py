@@ -25,7 +25,9 @@ gradeability event climbs it there: ``feasibility``), ``bench.md``
 and the figures ``metrics.png``, ``outcomes.png``, ``weakness.png``; a progress bar (metres
 driven) goes to stderr. ``episodes/`` holds one file per finished episode as it ends
 (``store``): a benchmark stopped part way and run again with the same output folder drives only
-the episodes it had not finished.
+the episodes it had not finished; ``episodes.jsonl.xz`` packs them all when it ends, so that a
+folder kept without ``episodes/`` (a report in git) is rebuilt, or given another policy,
+without driving again what it holds.
 """
 
 from __future__ import annotations
@@ -113,7 +115,10 @@ def bench(
     from skidsteer_env.scenarios.base import run_metadata
 
     store = EpisodeStore(out_dir, settings) if out_dir is not None else None
-    results = run_all(settings, tasks(settings), jobs, progress, store)
+    todo = tasks(settings)
+    results = run_all(settings, todo, jobs, progress, store)
+    if store is not None:
+        store.write_pack(todo)
     episodes = analysis.add_composite(pd.DataFrame([r["row"] for r in results]))
     if settings.course_conditions:  # a suite case's condition set ("" elsewhere)
         labels = settings.course_conditions

@@ -13,12 +13,19 @@ files (a saved model's zip, with the ``config.yaml`` and normalisation statistic
 :class:`agents.SB3Policy` reads beside it, by content, not by path: a retrained model at the same
 path is a new policy). The simulator's code is not in it beyond the package version: after
 changing the model, start a fresh ``--out``.
+
+When a benchmark ends, its episodes are also packed into ``OUT/episodes.jsonl.xz`` (one line per
+episode, ``{"key", "row", "segments"}``, sorted by key; xz, about a tenth of the files' size):
+a report folder kept without its ``episodes/`` folder (in git, say) still holds every episode,
+and a later benchmark into it drives only the episodes whose key is in neither, e.g. a changed
+policy's.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import lzma
 import os
 from dataclasses import asdict
 from functools import lru_cache
@@ -26,9 +33,10 @@ from pathlib import Path
 from typing import Any
 
 from skidsteer_env.bench.protocol import RECORD_FORMAT, REFERENCE, Settings, Task
-from skidsteer_env.io import write_json
+from skidsteer_env.io import atomic_path, write_json
 
 ESTIMATOR_FORMAT = 1  # of the trackers' state estimator (control.estimator); in a noisy key
+PACK = "episodes.jsonl.xz"
 
 
 class EpisodeStore:
@@ -36,7 +44,9 @@ class EpisodeStore:
 
     def __init__(self, out_dir: str | os.PathLike, settings: Settings) -> None:
         self.folder = Path(out_dir) / "episodes"
+        self.pack_path = Path(out_dir) / PACK
         self.settings = settings
+        self._packed: dict[str, str] | None = None  # key -> its line of the pack, read once
 
     def key(self, task: Task) -> str:
         """The file stem of ``task``'s episode (hex SHA-256 of what decides its numbers)."""
@@ -57,19 +67,51 @@ class EpisodeStore:
         return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()
 
     def load(self, task: Task) -> dict[str, Any] | None:
-        """``task``'s stored result (``run_task``'s dict, ``policy`` as named now), or None."""
-        path = self.folder / f"{self.key(task)}.json"
+        """``task``'s stored result (``run_task``'s dict, ``policy`` as named now), from its file
+        or else the pack, or None."""
+        key = self.key(task)
         try:
-            result = json.loads(path.read_text())
+            text = (self.folder / f"{key}.json").read_text()
+        except OSError:
+            text = self.packed().get(key)
+        try:
+            result = json.loads(text)
+            result = {"row": dict(result["row"]), "segments": list(result["segments"])}
             result["row"]["policy"] = task.policy
-            result["segments"] = list(result["segments"])
-        except (OSError, ValueError, KeyError, TypeError):  # absent, cut short or not ours
+        except (ValueError, KeyError, TypeError):  # absent, cut short or not ours
             return None
         return result
 
     def save(self, task: Task, result: dict[str, Any]) -> None:
         """Write ``task``'s result (atomically)."""
         write_json(self.folder / f"{self.key(task)}.json", result)
+
+    def packed(self) -> dict[str, str]:
+        """The pack's episodes by key (empty when there is none or it is not whole)."""
+        if self._packed is None:
+            self._packed = {}
+            try:
+                with lzma.open(self.pack_path, "rt") as f:
+                    for line in f:
+                        key, _, rest = line.partition("\t")
+                        self._packed[key] = rest
+            except (OSError, EOFError, lzma.LZMAError):
+                self._packed = {}
+        return self._packed
+
+    def write_pack(self, tasks: list[Task]) -> Path:
+        """Pack the stored episodes of ``tasks`` (atomically; those not stored are left out):
+        one line each, its key, a tab and its JSON."""
+        lines = {}
+        for task in tasks:
+            result = self.load(task)
+            if result is not None:
+                lines[self.key(task)] = json.dumps(result)
+        with atomic_path(self.pack_path) as tmp, lzma.open(tmp, "wt", preset=6) as f:
+            for key in sorted(lines):
+                f.write(f"{key}\t{lines[key]}\n")
+        self._packed = None
+        return self.pack_path
 
 
 def policy_digest(policy: str) -> str:

@@ -15,7 +15,8 @@ A setting's score is its mean paired composite difference from the default navig
 courses (the bench's ``comparison``, "overall"); each baseline's best is then benched again on
 the same courses with fresh seeds (``confirm_seed``) and more episodes (with the default
 navigator), so its reported score and 95 % interval are not the maximum of its own noisy tuning
-scores. ``--write`` saves the
+scores; it is kept only if it also beats the baseline's defaults there (paired, on the same
+fresh seeds), else the defaults are. ``--write`` saves the
 winners as ``assets/baselines/{stanley,mpc,navigator-tc}.yaml`` (``NAME:tuned``).
 
     nice python -m skidsteer_env.bench.tuning --out runs/tuning --jobs 2 [--write]
@@ -103,10 +104,10 @@ def policy_name(baseline: str, settings: dict[str, float]) -> str:
     return f"{name}:{items}" if items else name
 
 
-def _overall(result) -> dict[str, dict[str, float]]:
-    """Per policy: the overall paired composite difference from the navigator and interval."""
+def _overall(result, versus: str = REFERENCE) -> dict[str, dict[str, float]]:
+    """Per policy: the overall paired composite difference from ``versus`` and its interval."""
     table = result.comparison
-    rows = table[(table.course == "overall") & (table.versus == REFERENCE)]
+    rows = table[(table.course == "overall") & (table.versus == versus)]
     return {r.policy: {"delta": r.delta, "ci_low": r.delta_ci_low, "ci_high": r.delta_ci_high,
                        "p_improvement": r.p_improvement} for r in rows.itertuples()}  # fmt: skip
 
@@ -114,7 +115,10 @@ def _overall(result) -> dict[str, dict[str, float]]:
 def tune(out: Path, samples: int, n_courses: int, length_m: float, episodes: int,
          confirm_episodes: int, seed: int, confirm_seed: int,
          jobs: int) -> dict[str, Any]:  # fmt: skip
-    """Run the tuning and the confirmation; the record of both (also ``OUT/tuning.json``)."""
+    """Run the tuning and the confirmation; the record of both (also ``OUT/tuning.json``).
+    Each baseline's best tuning point is confirmed beside its defaults on fresh seeds and kept
+    only if it beats them there (the paired mean), else the defaults are: the largest of many
+    noisy tuning scores is biased up."""
     courses = training_courses(n_courses, seed, length_m)
     trials = {b: candidates(b, samples, seed + i) for i, b in enumerate(SPACES)}
     names = {b: [policy_name(b, p) for p in points] for b, points in trials.items()}
@@ -124,14 +128,12 @@ def tune(out: Path, samples: int, n_courses: int, length_m: float, episodes: int
                    out_dir=out / "tune")  # fmt: skip
     scores = _overall(result)
     tuning_s = time.time() - start
-    best = {}
-    for b, ns in names.items():
-        ranked = sorted(range(len(ns)), key=lambda i: -_score(scores, ns[i]))
-        best[b] = ranked[0]
-    chosen = {b: names[b][best[b]] for b in names}
-    defaults = {b: names[b][0] for b in names}
+    best = {b: max(range(len(ns)), key=lambda i, ns=ns: _score(scores, ns[i]))
+            for b, ns in names.items()}  # fmt: skip
     start = time.time()
-    confirm = tuple(dict.fromkeys([*chosen.values(), REFERENCE]))
+    confirm = tuple(dict.fromkeys(
+        [n for b in names for n in (names[b][best[b]], names[b][0])] + [REFERENCE]
+    ))  # fmt: skip
     check = bench(Settings(confirm, tuple(courses), confirm_episodes, None, confirm_seed), jobs,
                   True, out_dir=out / "confirm")  # fmt: skip
     confirmed = _overall(check)
@@ -142,14 +144,32 @@ def tune(out: Path, samples: int, n_courses: int, length_m: float, episodes: int
         "confirm_wall_s": time.time() - start, "jobs": jobs,
         "trials": {b: [{"policy": n, "settings": p, "score": _score(scores, n)}
                        for n, p in zip(names[b], trials[b], strict=True)] for b in names},
-        "chosen": {b: {"policy": chosen[b], "settings": trials[b][best[b]],
-                       "tuning_score": _score(scores, chosen[b]),
-                       "confirmed": confirmed.get(chosen[b]),
-                       "default": defaults[b], "default_score": _score(scores, defaults[b])}
-                   for b in names},
+        "chosen": {},
     }  # fmt: skip
+    for b, ns in names.items():
+        tuned, default = ns[best[b]], ns[0]
+        name, gain = kept(check, tuned, default)
+        keep = ns.index(name)
+        record["chosen"][b] = {
+            "policy": name, "settings": trials[b][keep], "kept": "tuned" if keep else "default",
+            "tuning_score": _score(scores, ns[keep]), "confirmed": confirmed.get(ns[keep]),
+            "best_tuned": tuned, "best_tuned_score": _score(scores, tuned),
+            "best_tuned_confirmed": confirmed.get(tuned), "best_over_default": gain,
+            "default": default, "default_score": _score(scores, default),
+            "default_confirmed": confirmed.get(default),
+        }  # fmt: skip
     (out / "tuning.json").write_text(json.dumps(record, indent=1, default=float))
     return record
+
+
+def kept(check, tuned: str, default: str) -> tuple[str, dict[str, float] | None]:
+    """The setting to ship from the confirmation benchmark ``check``: the ``tuned`` policy if
+    its paired mean composite difference from the ``default`` one is above zero, else the
+    default; and that difference with its interval (None when the two are one policy)."""
+    if tuned == default:
+        return default, None
+    gain = _overall(check, default).get(tuned)
+    return (tuned if gain is not None and gain["delta"] > 0 else default), gain
 
 
 def _score(scores: dict[str, dict[str, float]], name: str) -> float:
@@ -178,12 +198,26 @@ def write_assets(record: dict[str, Any], folder: Path) -> list[Path]:
             f"# seeds (bench seed {record['confirm_seed']}, {record['confirm_episodes']} episodes"
             f" each): {conf.get('delta', math.nan):+.3f} [{conf.get('ci_low', math.nan):+.3f},"
             f" {conf.get('ci_high', math.nan):+.3f}] (95 % stratified bootstrap).",
+            *_kept_lines(c),
         ]
         body = {"policy": SPACES[b][0], "settings": c["settings"]}
         path = folder / f"{b}.yaml"
         path.write_text("\n".join(header) + "\n" + yaml.safe_dump(body, sort_keys=False))
         written.append(path)
     return written
+
+
+def _kept_lines(chosen: dict[str, Any]) -> list[str]:
+    """The header's lines on the best tuning point against the defaults (when it is not them)."""
+    gain = chosen.get("best_over_default")
+    if not gain:
+        return []
+    verdict = "kept" if chosen.get("kept") == "tuned" else "not kept: the defaults are"
+    return [
+        f"# best tuning point {chosen['best_tuned']} (tuning {chosen['best_tuned_score']:+.3f}),",
+        f"# confirmed against the defaults: {gain['delta']:+.3f} [{gain['ci_low']:+.3f},"
+        f" {gain['ci_high']:+.3f}]: {verdict}.",
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -203,8 +237,9 @@ def main(argv: list[str] | None = None) -> int:
     record = tune(args.out, args.samples, args.courses, args.length, args.episodes,
                   args.confirm_episodes, args.seed, args.confirm_seed, args.jobs)  # fmt: skip
     for b, c in record["chosen"].items():
-        print(b, c["policy"], f"tuning {c['tuning_score']:+.3f}", "confirmed", c["confirmed"],
-              f"default {c['default_score']:+.3f}")  # fmt: skip
+        print(b, c["kept"], c["policy"], f"tuning {c['tuning_score']:+.3f}", "confirmed",
+              c["confirmed"], "best", c["best_tuned"], "over its default",
+              c["best_over_default"])  # fmt: skip
     if args.write:
         from skidsteer_env.io import asset_path
 
