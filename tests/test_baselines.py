@@ -48,8 +48,9 @@ def _drive(cls, offset: float, cfg=None, seconds: float = RUN_S, path=None):
 
 def _unicycle_overshoot(cls, offset: float) -> float:
     """The overshoot (m past the path) of the same steering law on a no-slip unicycle at SPEED
-    whose yaw rate follows the target through the yaw-rate loop's lag tau = 1 / yaw_rate_kp
-    (``control.mpc``'s model of the loop): a plant of another form than the simulator's."""
+    whose yaw rate follows the target through a lag tau = 1 / yaw_rate_kp (the loop's gain
+    alone; with its feed-forward the loop answers faster): a plant of another form than the
+    simulator's."""
     tracker = cls(_straight(), load_vehicle("prototype"), speed=SPEED)
     cfg = tracker.cfg
     tau, dt, sub = 1.0 / cfg.yaw_rate_kp, 1.0 / cfg.control_rate, 20
@@ -75,7 +76,10 @@ def test_a_tracker_returns_to_the_path_from_2_m_without_overshoot_and_mirror_sym
     """From 2 m left of a straight path each tracker closes the offset (within 5 cm after
     12 s, 60 m) and overshoots it by no more than the same law does on a no-slip unicycle with
     the yaw loop's lag, plus 5 % of the offset for what that model leaves out (slip, the
-    torque lag and filter). Started 2 m right instead, the track is the mirror image."""
+    torque lag and filter). Started 2 m right instead, the track is the mirror image: to
+    rounding, until a wheel of the inner side turns backwards under the yaw moment (a switch
+    that lets rounding grow), then within 0.5 % of the offset; a sign error moves it by the
+    offset."""
     left, tracker = _drive(cls, OFFSET)
     right, _ = _drive(cls, -OFFSET)
     bound = _unicycle_overshoot(cls, OFFSET) + 0.05 * OFFSET
@@ -84,7 +88,7 @@ def test_a_tracker_returns_to_the_path_from_2_m_without_overshoot_and_mirror_sym
     assert left[0] == pytest.approx(OFFSET, abs=0.05)
     # it closes the offset: half of it within 4 s (20 m)
     assert np.abs(left[: round(4.0 * tracker.cfg.control_rate)]).min() < 0.5 * OFFSET
-    assert np.abs(left + right).max() < 1e-3
+    assert np.abs(left + right).max() < 0.005 * OFFSET
 
 
 @pytest.mark.parametrize(("max_yaw_rate", "max_lateral_accel"), [(0.2, 4.0), (1.0, 0.9)])
@@ -250,13 +254,18 @@ def _torque_steps_and_tracking(policy: str, course: str, metres: float) -> tuple
     )
 
 
-@pytest.mark.slow("drives the MPC twice over 200 m of a procedural training course")
-def test_an_mpc_that_models_its_yaw_loop_as_fast_as_it_is_and_a_smooth_heading_stops_chattering():
+@pytest.mark.slow("drives each steering tracker twice over 200 m of a procedural training course")
+@pytest.mark.parametrize(
+    ("smooth", "stepped"),
+    [("mpc:yaw_time_constant=0.2,smooth_heading=true",  # the loop's own lag, measured
+      "mpc:yaw_time_constant=null,smooth_heading=false"),  # tau = 1/kp and the steps
+     ("stanley:smooth_heading=true", "stanley:smooth_heading=false")],
+)  # fmt: skip
+def test_a_tracker_on_the_smooth_path_heading_does_not_chatter_and_tracks_no_worse(smooth, stepped):
+    """The segment heading steps at every waypoint; so does a law that reads it, and the MPC
+    whose yaw-rate model is slower than its loop (1/kp) swings on top of that."""
     course = "procedural:12345:0.6:400"  # a training-range seed
-    kp = MpcConfig().yaw_rate_kp
-    plain = _torque_steps_and_tracking("mpc", course, 200.0)
-    smooth = _torque_steps_and_tracking(
-        f"mpc:yaw_time_constant={1.0 / (3.0 * kp):.5f},smooth_heading=true", course, 200.0
-    )
-    assert smooth[0] < 0.5 * plain[0]  # the torque no longer swings from step to step
-    assert smooth[1] <= 1.1 * plain[1]  # and the tracking is no worse
+    before = _torque_steps_and_tracking(stepped, course, 200.0)
+    after = _torque_steps_and_tracking(smooth, course, 200.0)
+    assert after[0] < 0.5 * before[0]  # the torque no longer swings from step to step
+    assert after[1] <= 1.1 * before[1]  # and the tracking is no worse

@@ -56,6 +56,7 @@ SPACES: dict[str, tuple[str, dict[str, tuple[float, float, bool]]]] = {
         "weight_rate_change": (0.1, 20.0, True),
         "slip_scale": (0.0, 3.0, False),
         "max_yaw_accel": (0.5, 4.0, False),
+        "yaw_time_constant": (0.1, 0.5, True),
     }),
     "navigator-tc": ("navigator", {
         "slip_limit": (0.15, 0.7, False),

@@ -30,6 +30,9 @@ class StanleyConfig(NavigatorConfig):
     max_steer: float = Field(
         1.0, gt=0, lt=1.5, description="bound on the virtual steering angle, rad"
     )
+    smooth_heading: bool = Field(
+        False, description="heading error from the path's tangent interpolated between segments"
+    )
 
 
 class MpcConfig(NavigatorConfig):

@@ -57,8 +57,9 @@ class Path:
         else:
             self.speeds = None
         self._ahead: np.ndarray | None = None  # a look-ahead array checked for _IN_FRAME
-        self._seg_mid = 0.5 * (self.s[:-1] + self.s[1:])  # smooth_heading_at's breakpoints
-        self._seg_heading_unwrapped = np.unwrap(self.seg_heading)
+        # the tangent at each segment's middle, unwrapped: smooth_heading_at's breakpoints
+        self.seg_mid = 0.5 * (self.s[:-1] + self.s[1:])
+        self.seg_heading_unwrapped = np.unwrap(self.seg_heading)
 
     def points_at(self, s: np.ndarray) -> np.ndarray:
         """Positions (N, 2) at arc lengths ``s`` (N,) (clamped to the path)."""
@@ -96,7 +97,7 @@ class Path:
         """Tangent direction (rad) at arc length ``s``, linear in ``s`` between the middles of
         the segments (continuous, where :meth:`heading_at` steps at every waypoint), wrapped
         to (-pi, pi]."""
-        return wrap_angle(float(np.interp(s, self._seg_mid, self._seg_heading_unwrapped)))
+        return wrap_angle(float(np.interp(s, self.seg_mid, self.seg_heading_unwrapped)))
 
     def speed_at(self, s: float, default: float) -> float:
         """The speed profile at ``s`` (linear between waypoints), or ``default`` if none."""

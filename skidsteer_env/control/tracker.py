@@ -21,20 +21,20 @@ class SteeringTracker(Navigator):
 
     CURVATURE_WINDOW_M = 2.0  # half-width of the arc a curvature is averaged over
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        path = self.path
-        # the tangent direction, unwrapped, at each segment's middle: a curvature is its slope
-        self._mid_s = 0.5 * (path.s[1:] + path.s[:-1])
-        self._mid_heading = np.unwrap(path.seg_heading)
-
     def curvature_at(self, s: np.ndarray) -> np.ndarray:
-        """Signed path curvature (1/m, + turning left) at arc lengths ``s`` (m), averaged over
-        +-CURVATURE_WINDOW_M so a polyline's corners do not spike it."""
-        w = self.CURVATURE_WINDOW_M
-        ahead = np.interp(s + w, self._mid_s, self._mid_heading)
-        behind = np.interp(s - w, self._mid_s, self._mid_heading)
+        """Signed path curvature (1/m, + turning left) at arc lengths ``s`` (m): the slope of
+        the tangent between segment middles, averaged over +-CURVATURE_WINDOW_M so a
+        polyline's corners do not spike it."""
+        w, path = self.CURVATURE_WINDOW_M, self.path
+        ahead = np.interp(s + w, path.seg_mid, path.seg_heading_unwrapped)
+        behind = np.interp(s - w, path.seg_mid, path.seg_heading_unwrapped)
         return (ahead - behind) / (2.0 * w)
+
+    def path_heading(self, s: float, segment_heading: float) -> float:
+        """The path's heading (rad) the heading error is taken from at arc length ``s`` (m):
+        the tangent interpolated between segments (``smooth_heading``), else the segment's
+        ``segment_heading``, which steps at every waypoint and so would the command."""
+        return self.path.smooth_heading_at(s) if self.cfg.smooth_heading else segment_heading
 
     def yaw_rate_target(self, state, proj: Projection, v_ref: float, dt: float) -> float:
         """The yaw rate (rad/s) to track, for ``state`` at ``proj`` on the path, speed target
