@@ -341,6 +341,22 @@ def test_episodes_no_policy_completes_are_listed_with_the_course_where_they_ende
     assert analysis.unsolved(episodes[episodes.policy == "a"]).empty  # one policy: no claim
 
 
+def test_completion_leaves_out_only_the_episodes_the_climb_event_shows_infeasible():
+    # four episodes of two policies; "a" completes 0 and 1, the navigator 0; nobody 2 and 3:
+    # the climb event says NO-GO where they stopped in 2, GO in 3 (a policy failure)
+    episodes = pd.concat([_two_policy_episodes("c"), _two_policy_episodes("c").query("episode == 2")
+                          .assign(episode=3)])  # fmt: skip
+    unsolved = pd.DataFrame({"course": ["c", "c"], "episode": [2, 3], "climb_go": [False, True]})
+    table = analysis.completion_where_solved(episodes, unsolved).set_index("policy")
+    assert table.loc["a", "solved"] == 2 and table.loc["a", "feasible"] == 3
+    assert table.loc["a", "feasible_rate"] == pytest.approx(2 / 3)
+    assert table.loc["navigator", "completed"] == 1 and table.loc["navigator", "feasible"] == 3
+    # no climb answered (a level stop: None) leaves the episode in
+    unsolved["climb_go"] = [None, True]
+    assert analysis.completion_where_solved(episodes, unsolved).feasible.tolist() == [4, 4]
+    assert "feasible" not in analysis.completion_where_solved(episodes)
+
+
 @pytest.mark.slow("the climb event three times, 30 s of simulation each")
 def test_the_climb_where_policies_stopped_goes_up_a_gentle_grade_and_not_up_a_wall_of_clay():
     from types import SimpleNamespace

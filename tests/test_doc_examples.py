@@ -223,7 +223,8 @@ def _versus_row(baseline: str) -> str:
 
 
 UNSOLVED_COLUMNS = ("episode", *UNSOLVED_HEADER)
-COMPLETION_COLUMNS = ("policy", "completed", "of the episodes some policy completes")
+COMPLETION_COLUMNS = ("policy", "completed", "of the episodes some policy completes",
+                      "of the episodes not shown infeasible")  # fmt: skip
 
 
 def _episode_key(course: str, episode: int) -> str:
@@ -257,12 +258,14 @@ def _unsolved_row(key: str) -> str:
 
 
 def _completion_row(policy: str) -> str:
-    """docs/RL.md: a policy's completed episodes of those some policy of the suite completes."""
+    """docs/RL.md: a policy's completed episodes of those some policy of the suite completes
+    and of those the gradeability event does not show infeasible."""
     from skidsteer_env.bench import analysis
 
-    table = analysis.completion_where_solved(_report_frame(SUITE, "bench.csv"))
+    table = analysis.completion_where_solved(_report_frame(SUITE, "bench.csv"), _suite_unsolved())
     r = table.set_index("policy").loc[policy]
-    return f"| {policy} | {int(r.completed)} | {int(r.solved)} ({100 * r.rate:.1f} %) |"
+    return (f"| {policy} | {int(r.completed)} | {int(r.solved)} ({100 * r.rate:.1f} %) | "
+            f"{int(r.feasible)} ({100 * r.feasible_rate:.1f} %) |")  # fmt: skip
 
 
 TableSpec = tuple[str, tuple[str, ...], tuple[str, ...], tuple[str, ...], Callable[[str], str]]

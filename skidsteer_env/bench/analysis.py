@@ -278,13 +278,26 @@ def _first(values: pd.Series) -> float:
     return float(known.iloc[0]) if not known.empty else math.nan
 
 
-def completion_where_solved(episodes: pd.DataFrame) -> pd.DataFrame:
+def completion_where_solved(
+    episodes: pd.DataFrame, unsolved: pd.DataFrame | None = None
+) -> pd.DataFrame:
     """Per policy: of the episodes at least one policy of the benchmark completes
-    (``solved``), how many it completes and the rate. Empty with fewer than two policies."""
+    (``solved``), how many it completes and the rate; with ``unsolved`` (:func:`unsolved` with
+    the climb event, ``feasibility.with_climbs``) also of the episodes not shown infeasible
+    (``feasible``: all but those whose climb event is NO-GO) and that rate. Empty with fewer
+    than two policies."""
     if episodes.policy.nunique() < 2:
         return pd.DataFrame()
     solved = episodes[solved_by_any(episodes)]
-    rows = [{"policy": policy, "solved": len(g), "completed": int(g.success.sum()),
-             "rate": float(g.success.mean()) if len(g) else math.nan}
-            for policy, g in solved.groupby("policy", sort=False)]  # fmt: skip
+    no_go = 0 if unsolved is None or unsolved.empty else int(unsolved.climb_go.eq(False).sum())
+    rows = []
+    for policy, g in solved.groupby("policy", sort=False):
+        row = {"policy": policy, "solved": len(g), "completed": int(g.success.sum()),
+               "rate": float(g.success.mean()) if len(g) else math.nan}  # fmt: skip
+        if unsolved is not None:
+            row["feasible"] = int((episodes.policy == policy).sum()) - no_go
+            row["feasible_rate"] = (
+                row["completed"] / row["feasible"] if row["feasible"] else math.nan
+            )
+        rows.append(row)
     return pd.DataFrame(rows)

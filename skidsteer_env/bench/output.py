@@ -77,7 +77,7 @@ def markdown(result: BenchResult) -> str:
         parts.append(_comparison_md(result.comparison))
     if not result.conditions.empty:
         parts.append(_conditions_md(result.conditions))
-    solved = analysis.completion_where_solved(result.episodes)
+    solved = analysis.completion_where_solved(result.episodes, result.unsolved)
     if not solved.empty:
         parts.append(_unsolved_md(result.unsolved, solved))
     if not result.weakness.empty:
@@ -173,6 +173,13 @@ def _unsolved_md(unsolved: pd.DataFrame, solved: pd.DataFrame) -> str:
     policy completes: their conditions and where the policies ended."""
     rates = "; ".join(f"{label(r.policy)} {r.completed}/{r.solved}" for r in solved.itertuples())
     text = f"Completed, of the episodes at least one policy completes: {rates}.\n"
+    if "feasible" in solved and solved.feasible.ne(solved.solved).any():
+        rates = "; ".join(f"{label(r.policy)} {r.completed}/{r.feasible}"
+                          for r in solved.itertuples())  # fmt: skip
+        text += (
+            "Completed, of the episodes not shown infeasible (all but those whose "
+            f"gradeability event below is NO-GO): {rates}.\n"
+        )
     if unsolved.empty:
         return text
     rows = [[r.course, str(r.episode), *unsolved_cells(r)] for r in unsolved.itertuples()]
