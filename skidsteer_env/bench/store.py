@@ -14,8 +14,8 @@ files (a saved model's zip, with the ``config.yaml`` and normalisation statistic
 path is a new policy). The simulator's code is not in it beyond the package version: after
 changing the model, start a fresh ``--out``.
 
-When a benchmark ends, its episodes are also packed into ``OUT/episodes.jsonl.xz`` (one line per
-episode, ``{"key", "row", "segments"}``, sorted by key; xz, about a tenth of the files' size):
+When a benchmark ends, its episodes are also packed into ``OUT/episodes.jsonl.xz`` (a line per
+episode: its key, a tab and its JSON; sorted by key; xz, about a tenth of the files' size):
 a report folder kept without its ``episodes/`` folder (in git, say) still holds every episode,
 and a later benchmark into it drives only the episodes whose key is in neither, e.g. a changed
 policy's.
