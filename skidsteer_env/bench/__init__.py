@@ -118,7 +118,7 @@ def bench(
     todo = tasks(settings)
     results = run_all(settings, todo, jobs, progress, store)
     if store is not None:
-        store.write_pack(todo)
+        store.write_pack(todo, results)
     episodes = analysis.add_composite(pd.DataFrame([r["row"] for r in results]))
     if settings.course_conditions:  # a suite case's condition set ("" elsewhere)
         labels = settings.course_conditions

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from skidsteer_env.bench.protocol import RECORD_FORMAT, REFERENCE, Settings, Task
-from skidsteer_env.io import atomic_path, write_json
+from skidsteer_env.io import atomic_path, to_jsonable, write_json
 
 ESTIMATOR_FORMAT = 1  # of the trackers' state estimator (control.estimator); in a noisy key
 PACK = "episodes.jsonl.xz"
@@ -99,14 +99,15 @@ class EpisodeStore:
                 self._packed = {}
         return self._packed
 
-    def write_pack(self, tasks: list[Task]) -> Path:
-        """Pack the stored episodes of ``tasks`` (atomically; those not stored are left out):
-        one line each, its key, a tab and its JSON."""
+    def write_pack(self, tasks: list[Task], results: list[dict[str, Any] | None]) -> Path:
+        """Pack the episodes of ``tasks`` whose ``results`` (in the same order, ``run_task``'s
+        dicts) are there (atomically; a None is left out): one line each, its key, a tab and
+        its JSON, as ``save`` writes it."""
         lines = {}
-        for task in tasks:
-            result = self.load(task)
+        for task, result in zip(tasks, results, strict=True):
             if result is not None:
-                lines[self.key(task)] = json.dumps(result)
+                episode = {"row": result["row"], "segments": result["segments"]}
+                lines[self.key(task)] = json.dumps(to_jsonable(episode))
         with atomic_path(self.pack_path) as tmp, lzma.open(tmp, "wt", preset=6) as f:
             for key in sorted(lines):
                 f.write(f"{key}\t{lines[key]}\n")

@@ -23,8 +23,8 @@ winners as ``assets/baselines/{stanley,mpc,navigator-tc}.yaml`` (``NAME:tuned``)
 
 The episodes are kept in ``OUT/tune`` and ``OUT/confirm`` (the bench's store): a rerun resumes,
 and a larger ``--samples`` (a power of 2) adds points to the same Sobol sequence. The shipped
-files come from the defaults (6 courses of 150 m, 8 points, 216 episodes): 27 min with
-``--jobs 2`` on the shared 2-core machine.
+files come from the defaults (8 courses of 400 m, 16 points, 528 episodes): about 25 min with
+``--jobs 2`` on the 2-core machine.
 """
 
 from __future__ import annotations
@@ -224,9 +224,9 @@ def _kept_lines(chosen: dict[str, Any]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path("runs/tuning"))
-    ap.add_argument("--samples", type=int, default=8, help="Sobol points per baseline")
-    ap.add_argument("--courses", type=int, default=6, help="procedural training courses")
-    ap.add_argument("--length", type=float, default=150.0, help="m of each course")
+    ap.add_argument("--samples", type=int, default=16, help="Sobol points per baseline")
+    ap.add_argument("--courses", type=int, default=8, help="procedural training courses")
+    ap.add_argument("--length", type=float, default=400.0, help="m of each course")
     ap.add_argument("--episodes", type=int, default=1, help="seeds per course when tuning")
     ap.add_argument("--confirm-episodes", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)

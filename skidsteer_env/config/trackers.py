@@ -31,7 +31,7 @@ class StanleyConfig(NavigatorConfig):
         1.0, gt=0, lt=1.5, description="bound on the virtual steering angle, rad"
     )
     smooth_heading: bool = Field(
-        False, description="heading error from the path's tangent interpolated between segments"
+        True, description="heading error from the path's tangent interpolated between segments"
     )
 
 
@@ -60,8 +60,8 @@ class MpcConfig(NavigatorConfig):
     )
     solver_max_iter: int = Field(200, ge=10, le=10000, description="OSQP iterations a solve")
     yaw_time_constant: float | None = Field(
-        None, gt=0.01, le=5, description="tau of the model's yaw-rate response, s (None: 1/kp)"
+        0.2, gt=0.01, le=5, description="tau of the model's yaw-rate response, s (None: 1/kp)"
     )
     smooth_heading: bool = Field(
-        False, description="heading error from the path's tangent interpolated between segments"
+        True, description="heading error from the path's tangent interpolated between segments"
     )

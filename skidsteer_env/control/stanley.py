@@ -29,11 +29,11 @@ and r_traj = v kappa. delta is bounded by ``max_steer`` (so tan stays finite) an
 ``max_yaw_rate``; v in the law is max(|v|, 1 m/s), as the navigator's, so the vehicle steers
 from rest. Lateral slip is not modelled (Hoffmann et al.'s steady-state yaw term psi_ss is
 left out); the MPC (``control.mpc``) models it. The heading error is taken from the path's
-segment heading, which steps at every waypoint, and delta with it; ``smooth_heading`` takes
-the tangent interpolated between segment middles instead (over 200 m of a procedural training
-course the tuned law's step-to-step torque std is 0.012 of the maximum on the segment
-heading, 0.003 on the smooth one, the navigator's 0.003, tracking the same). The yaw-rate and
-speed loops are the navigator's (``control.tracker``).
+segment heading, which steps at every waypoint, and delta with it; ``smooth_heading`` (on by
+default) takes the tangent interpolated between segment middles instead (over 200 m of a
+procedural training course the tuned law's step-to-step torque std is 0.012 of the maximum
+on the segment heading, 0.003 on the smooth one, the navigator's 0.003, tracking the same).
+The yaw-rate and speed loops are the navigator's (``control.tracker``).
 """
 
 from __future__ import annotations
