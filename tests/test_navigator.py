@@ -13,6 +13,7 @@ from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.control.navigator import Navigator
 from skidsteer_env.control.path import Path
 from skidsteer_env.sim import Simulator
+from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.wheels import WHEELS
 
 
@@ -190,3 +191,59 @@ def test_traction_control_saves_the_energy_a_clay_launch_spins_away(prototype):
     assert free_slip > 0.3 and tc_slip < 0.75 * free_slip
     assert tc_work < 0.5 * free_work  # J per m of wheel work
     assert tc_x > 0.7 * free_x  # it still drives off
+
+
+def _turning(nav: Navigator, moment: float) -> None:
+    """Set the navigator's last torques to those asking the yaw ``moment`` (N m) of the wheels."""
+    side = moment * 2.0 / nav.track * nav.radius / 3.0
+    nav._torque = np.array([-0.5 * side, 0.5 * side])
+
+
+def test_turning_adaptation_learns_the_resistance_the_ground_shows(prototype):
+    """The feed-forward's scale converges to the yaw moment the ground took (applied less I
+    dr/dt) over the tire model's, holds on a straight and stays within its bounds."""
+    dt, v = 0.05, 4.0
+
+    def settle(ground_share: float, yaw_accel: float = 0.0, r0: float = 0.3) -> float:
+        nav = Navigator(_l_path(), prototype, NavigatorConfig(turning_adaptation=0.2), speed=5.0)
+        r = r0
+        for _ in range(200):  # 10 s, 50 time constants
+            nav.adapt_turning(r, v, dt)
+            r_next = r + yaw_accel * dt
+            resisted = ground_share * nav.turning_resistance(r_next, v)
+            _turning(nav, resisted + nav.yaw_inertia * yaw_accel)
+            r = r_next
+        return nav.turning_scale
+
+    assert settle(0.5) == pytest.approx(0.5, rel=1e-3)
+    # the moment that went into yaw acceleration is not resistance
+    assert settle(0.8, yaw_accel=0.02, r0=0.2) == pytest.approx(0.8, rel=0.02)
+    lo, hi = Navigator.ADAPTATION_BOUNDS
+    assert settle(0.0) == pytest.approx(lo) and settle(3.0) == pytest.approx(hi)
+    # a turn too small to tell resistance from noise teaches nothing
+    assert settle(0.5, r0=1e-4) == 1.0
+
+
+@pytest.mark.slow("three 14 s drives on a plane")
+@pytest.mark.parametrize("terrain", ["asphalt", "sandy-loam", "clay"])
+def test_turning_adaptation_brings_the_yaw_rate_to_its_target_on_each_ground(prototype, terrain):
+    """A 0.1 rad/s yaw-rate step at 4 m/s on a plane: the feed-forward models tires on hard
+    ground, which on soft soil over-asks (on clay the rate settles at several times its
+    target without adaptation); adapted, the loop settles at its target on every ground."""
+    path = Path(np.c_[np.linspace(0, 200, 201), np.zeros(201)])
+    step_at, target = 8.0, 0.1
+    with Simulator(prototype, terrain=terrain, overrides={"power": None}) as sim:
+        nav = Navigator(path, sim.cfg, NavigatorConfig(turning_adaptation=0.2), speed=4.0)
+        sim.reset()
+        every = round(1.0 / (nav.cfg.control_rate * sim.dt))
+        rates = []
+
+        def controller(s, nav=nav, rates=rates, dt=every * sim.dt):
+            r_ref = target if s.time >= step_at else 0.0
+            torque = nav.rate_loops(s.state, r_ref, 4.0, dt)
+            if s.time >= step_at + 4.0:
+                rates.append(float(s.state.omega_body[2]))
+            return DriveCommand.sides(float(torque[0]), float(torque[1]))
+
+        sim.run(step_at + 6.0, controller, control_every=every)
+    assert np.mean(rates) == pytest.approx(target, rel=0.1)

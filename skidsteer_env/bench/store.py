@@ -115,6 +115,11 @@ class EpisodeStore:
         return self.pack_path
 
 
+# settings added after episodes were stored, left out of a tracker's key while they hold the
+# value those episodes were driven with (a key names what decides the numbers; these did not)
+UNKEYED_WHEN: dict[str, Any] = {"turning_adaptation": None}
+
+
 def policy_digest(policy: str) -> str:
     """A classical tracker's name and settings (``navigator`` for the navigator's defaults), or
     the SHA-256 of a saved model's zip and the files read beside it."""
@@ -124,7 +129,11 @@ def policy_digest(policy: str) -> str:
 
     if (name := tracker_name(policy)) is not None:
         # the estimator decides nothing without noise: the key names it only under noise
-        return f"{name}:{tracker_config(policy).model_dump_json(exclude={'state_estimator'})}"
+        config = tracker_config(policy)
+        unnamed = {"state_estimator"} | {
+            key for key, value in UNKEYED_WHEN.items() if getattr(config, key, None) == value
+        }
+        return f"{name}:{config.model_dump_json(exclude=unnamed)}"
 
     # absolute, not resolved: a policy folder may link another's model beside its own config
     path = Path(policy).absolute()

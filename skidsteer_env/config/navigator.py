@@ -16,6 +16,10 @@ class NavigatorConfig(Section):
 
     ``slip_limit`` (default None: off, the prototype's navigator) switches on traction control:
     a side whose wheels slip past it has its torque cut (see ``Navigator.traction_limited``).
+    ``turning_adaptation`` (default None: off) scales the turning feed-forward by the ratio of
+    the turning resistance the ground shows to the tire model's (see
+    ``Navigator.adapt_turning``): the model is of tires on hard ground, and soft soil resists
+    a turn less.
     """
 
     lookahead_min: float = Field(4.0, gt=0, description="m")
@@ -24,6 +28,13 @@ class NavigatorConfig(Section):
     yaw_rate_ki: float = Field(0.5, ge=0, description="1/s^2")
     turning_feedforward: float = Field(
         1.0, ge=0, le=2, description="scale of the tire turning-resistance feed-forward moment"
+    )
+    turning_adaptation: float | None = Field(
+        None,
+        gt=0.01,
+        le=10,
+        description="time constant of the feed-forward's online scale by "
+        "the turning resistance the ground shows, s (None: the tire model's alone)",
     )
     feedforward_speed_floor: float = Field(1.0, gt=0, description="m/s")
     yaw_moment_limit: float = Field(120000.0, gt=0, description="N m")

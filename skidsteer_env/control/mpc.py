@@ -16,11 +16,12 @@ psi = yaw - path heading (rad) and yaw rate r (rad/s), driven by the commanded y
   a wheel at x slides at r (x - x_icr) and sum_i C_y,i r x_icr / v = m v r gives
   x_icr = m v^2 / C_y, scaled by ``slip_scale`` (soft soil, sliding tires: larger).
 * tau = ``yaw_time_constant`` (s, default 0.2), None: 1 / ``yaw_rate_kp`` = 0.5 s, the yaw-rate
-  PI loop's gain alone. With its turning feed-forward (``Navigator.rate_loops``) the loop answers a
-  target step within 63 % in 0.13-0.18 s on asphalt and 0.18-0.27 s on sandy loam and dry sand
-  at 2-8 m/s (0.2 s matches); on clay it overshoots its target several times (the
-  feed-forward expects hard-ground tires), which no first-order lag matches. A model slower
-  than the loop over-asks, and the command swings from step to step.
+  PI loop's gain alone. With its turning feed-forward (``Navigator.rate_loops``) the loop
+  answers a target step within 63 % of where it settles in 0.13-0.18 s on asphalt and
+  0.18-0.27 s on sandy loam and dry sand at 2-8 m/s (0.2 s matches); it settles near twice
+  its target on those soils and several times it on clay (the feed-forward expects
+  hard-ground tires; ``turning_adaptation`` corrects it), which no first-order lag matches. A
+  model slower than the loop over-asks, and the command swings from step to step.
 * psi uses the path's segment heading, which steps at every waypoint and the plan with it;
   ``smooth_heading`` (default on) takes the tangent interpolated linearly between segment
   middles instead (``Path.smooth_heading_at``).

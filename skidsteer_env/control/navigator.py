@@ -17,6 +17,17 @@ surface speed less the ground speed of that side (v -+ r b / 2), is held under
 i / (1 - i) |v_side| + floor, the slip speed at the ratio ``slip_limit`` (braking: i |v_side| +
 floor): the excess cuts the side's torque by ``slip_gain`` x max torque per m/s, never past
 zero. While it cuts, the PI integrators hold.
+
+Turning adaptation (``turning_adaptation``, off by default): the turning feed-forward is the
+tire model's resistance on hard ground, and soft soil resists a turn less, so on clay the loop
+overshoots its yaw-rate target several times before the PI integral unwinds. From the yaw
+balance I dr/dt = M_applied - M_resist over the last control step, the resistance the ground
+showed, M_applied - I dr/dt, is compared with the model's at the measured yaw rate; their
+ratio, low-passed with the time constant ``turning_adaptation`` and bounded to
+ADAPTATION_BOUNDS, scales the feed-forward (a disturbance observer on the yaw axis, its
+estimate used as a gain on the model: Ohnishi, Shibata and Murakami 1996, IEEE/ASME Trans.
+Mechatronics 1(1)). It learns only while the turn is large enough to tell (the model's moment
+above ADAPTATION_MIN_TURN of its fully sliding value); on a straight it holds.
 """
 
 from __future__ import annotations
@@ -46,6 +57,9 @@ class TrackingErrors:
 
 class Navigator:
     """Drives ``path`` at ``speed`` (m/s; or the path's speed profile) with left/right torques."""
+
+    ADAPTATION_BOUNDS = (0.1, 1.5)  # the feed-forward's online scale, of the tire model's
+    ADAPTATION_MIN_TURN = 0.15  # learn while the model's moment exceeds this of its sliding one
 
     def __init__(
         self,
@@ -79,6 +93,7 @@ class Navigator:
         self._ff_x = np.abs(centres[:, 0])
         self._ff_stiffness = lat.initial_slope * load
         self._ff_sliding = lat.sliding * load
+        self._ff_full = float(np.sum(self._ff_x * self._ff_sliding))  # every wheel sliding, N m
         self.reset()
 
     def reset(self) -> None:
@@ -88,6 +103,8 @@ class Navigator:
         self._yaw_int = 0.0
         self._torque = np.zeros(2)
         self._saturated = False
+        self.turning_scale = 1.0  # the feed-forward's online scale (turning_adaptation)
+        self._last_yaw_rate: float | None = None
 
     @property
     def done(self) -> bool:
@@ -180,9 +197,11 @@ class Navigator:
         (left, right) wheel torques (N m, the filter's state: do not modify), traction-limited
         when ``slip_limit`` is set and smoothed; ``r_ref`` rad/s, ``v_ref`` m/s, ``dt`` s."""
         cfg = self.cfg
-        v = float(state.velocity_body[0])
-        r_err = r_ref - float(state.omega_body[2])
-        moment = self.turning_resistance(r_ref, v) + self.yaw_inertia * (
+        v, r = float(state.velocity_body[0]), float(state.omega_body[2])
+        if cfg.turning_adaptation is not None:
+            self.adapt_turning(r, v, dt)
+        r_err = r_ref - r
+        moment = self.turning_scale * self.turning_resistance(r_ref, v) + self.yaw_inertia * (
             cfg.yaw_rate_kp * r_err + cfg.yaw_rate_ki * self._yaw_int
         )
         limit = cfg.yaw_moment_limit
@@ -214,3 +233,21 @@ class Navigator:
         alpha = 1.0 if tau <= 0 else 1.0 - math.exp(-dt / tau)
         self._torque += alpha * (raw - self._torque)
         return self._torque
+
+    def applied_yaw_moment(self) -> float:
+        """The yaw moment (N m) the last torques ask of the wheels: (F_R - F_L) b / 2."""
+        return float(self._torque[1] - self._torque[0]) * 3.0 / self.radius * self.track / 2.0
+
+    def adapt_turning(self, yaw_rate: float, speed: float, dt: float) -> None:
+        """Update ``turning_scale`` from the last control step (module docstring): the yaw
+        moment the ground took, M_applied - I dr/dt, over the tire model's at ``yaw_rate``
+        (rad/s) and ``speed`` (m/s); ``dt`` s since the last call."""
+        last, self._last_yaw_rate = self._last_yaw_rate, yaw_rate
+        model = self.turning_resistance(yaw_rate, speed)
+        if last is None or dt <= 0 or not abs(model) > self.ADAPTATION_MIN_TURN * self._ff_full:
+            return
+        shown = self.applied_yaw_moment() - self.yaw_inertia * (yaw_rate - last) / dt
+        lo, hi = self.ADAPTATION_BOUNDS
+        ratio = min(max(shown / model, lo), hi)
+        gain = 1.0 - math.exp(-dt / float(self.cfg.turning_adaptation))
+        self.turning_scale += gain * (ratio - self.turning_scale)
