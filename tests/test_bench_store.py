@@ -123,3 +123,15 @@ def test_a_report_kept_without_its_episode_files_is_rebuilt_from_its_pack(tmp_pa
     driven.clear()
     bench(settings, out_dir=tmp_path)
     assert len(driven) == 2
+
+
+def test_a_tracker_setting_added_later_changes_the_key_only_when_it_is_used():
+    """Episodes stored before a setting existed match while it holds the value they were
+    driven with (the setting is left out of the key); any other value is a new policy."""
+    for tracker in ("navigator:tuned", "mpc:tuned", "stanley"):
+        assert "turning_adaptation" not in policy_digest(tracker)
+    for plain, adapted in [("mpc", "mpc:turning_adaptation=0.2"),
+                           ("navigator:slip_limit=0.5",
+                            "navigator:slip_limit=0.5,turning_adaptation=0.2")]:  # fmt: skip
+        assert policy_digest(adapted) != policy_digest(plain)
+        assert "turning_adaptation" in policy_digest(adapted)
