@@ -143,10 +143,12 @@ def _table_rows(doc: str, name: str) -> tuple[int, int, dict[str, str]]:
 
 CASES = ROOT / "docs" / "bench-cases"  # every candidate on the held-out procedural cases
 SUITE = ROOT / "docs" / "bench-suite"  # the whole held-out suite: named courses and cases
-CASE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure", "ppo_residual",
+CASE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure_filtered_mpc",
+                 "ppo_pure", "ppo_residual",
                  "ppo_residual_filtered", "ppo_pure_mixed", "ppo_pure_noise", "ppo_pure_mpc",
                  "mpc:tuned", "stanley:tuned", "navigator:tuned")  # fmt: skip
-SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_residual_filtered",
+SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure_filtered_mpc",
+                  "ppo_residual_filtered",
                   "mpc:tuned", "stanley:tuned", "navigator:tuned")  # fmt: skip
 BASELINES = ("navigator", "navigator:tuned", "stanley:tuned", "mpc:tuned")
 CASE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
@@ -154,7 +156,8 @@ CASE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
 CONDITION_COLUMNS = ("policy", "nominal", "heavy", "slippery", "noisy")
 PARTS = (*load_suite("heldout").courses, "procedural", "overall")
 NAMED_COLUMNS = ("policy", *PARTS)
-VERSUS_COLUMNS = ("ppo_pure_filtered minus", *PARTS)
+PURE = "ppo_pure_filtered_mpc"  # the best pure policy, against each classical baseline
+VERSUS_COLUMNS = (f"{PURE} minus", *PARTS)
 
 
 def _ci(value: float, low: float, high: float) -> str:
@@ -218,8 +221,8 @@ def _named_row(policy: str) -> str:
 
 
 def _versus_row(baseline: str) -> str:
-    """docs/RL.md: ppo_pure_filtered's composite less each classical baseline's, paired."""
-    return "| " + " | ".join([baseline, *_paired_cells("ppo_pure_filtered", baseline)]) + " |"
+    """docs/RL.md: the best pure policy's composite less each classical baseline's, paired."""
+    return "| " + " | ".join([baseline, *_paired_cells(PURE, baseline)]) + " |"
 
 
 UNSOLVED_COLUMNS = ("episode", *UNSOLVED_HEADER)
