@@ -43,6 +43,8 @@ from skidsteer_env.control.path import Path, Projection, wrap_angle
 from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.wheels import WHEELS
 
+WHEELS_PER_SIDE = int(WHEELS.left.sum())  # a side's force is shared equally by its wheels
+
 
 @dataclass
 class TrackingErrors:
@@ -219,12 +221,11 @@ class Navigator:
         gravity_along = self.gravity * math.sin(float(state.rpy[1]))
         feed = self.rolling * math.tanh(v / 0.5) + self.aero_k * v * abs(v)
         force = self.mass * (clipped - gravity_along) + feed
-        # Allocation to the sides (three wheels each) and smoothing.
+        # Allocation to the sides and smoothing.
         f_right = 0.5 * force + moment / self.track
         f_left = 0.5 * force - moment / self.track
-        raw = np.clip(
-            np.array([f_left, f_right]) * self.radius / 3.0, -self.max_torque, self.max_torque
-        )
+        wheel_torque = np.array([f_left, f_right]) * self.radius / WHEELS_PER_SIDE
+        raw = np.clip(wheel_torque, -self.max_torque, self.max_torque)
         if cfg.slip_limit is not None:
             limited = self.traction_limited(raw, state)
             self._saturated = bool(np.any(limited != raw))
@@ -236,7 +237,8 @@ class Navigator:
 
     def applied_yaw_moment(self) -> float:
         """The yaw moment (N m) the last torques ask of the wheels: (F_R - F_L) b / 2."""
-        return float(self._torque[1] - self._torque[0]) * 3.0 / self.radius * self.track / 2.0
+        side_force = (self._torque[1] - self._torque[0]) * WHEELS_PER_SIDE / self.radius
+        return float(side_force) * self.track / 2.0
 
     def adapt_turning(self, yaw_rate: float, speed: float, dt: float) -> None:
         """Update ``turning_scale`` from the last control step (module docstring): the yaw
