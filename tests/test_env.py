@@ -205,6 +205,26 @@ def test_residual_actions_change_the_drive_within_their_scale():
         gym.make(ENV_ID, action_type="residual", residual_scale=0.0, **SHORT)
 
 
+def test_torque_time_constant_lags_the_torques_asked_as_a_first_order_step_response():
+    asked = np.array([0.6, -0.2], dtype=np.float32)
+    applied = {}
+    for tau in (0.0, 0.15):
+        env = gym.make(ENV_ID, torque_time_constant=tau, **SHORT).unwrapped
+        env.reset(seed=0)
+        rows = []
+        for _ in range(8):
+            env.step(asked)
+            rows.append(WHEELS.side_values(env.sim.command.wheel_torque))
+        applied[tau] = np.array(rows) / env.sim.cfg.drive.max_wheel_torque
+        dt = env.step_time
+        env.close()
+    np.testing.assert_allclose(applied[0.0], np.tile(asked, (8, 1)), rtol=1e-6)
+    k = np.arange(1, 9)[:, None]  # a lag from rest, the action held: 1 - exp(-t / tau)
+    np.testing.assert_allclose(applied[0.15], asked * (1 - np.exp(-k * dt / 0.15)), rtol=1e-6)
+    with pytest.raises(ValueError, match="torque_time_constant"):
+        gym.make(ENV_ID, torque_time_constant=-0.1, **SHORT)
+
+
 def test_progress_reward_is_capped_at_the_speed_target():
     """Full throttle earns no more progress per step than driving at the target speed."""
     env = gym.make(ENV_ID, course="flat", target_speed=3.0, max_distance=200.0)

@@ -17,7 +17,10 @@ braking, which the power system regenerates). ``"residual"``: two values added, 
 ``residual_scale * max_wheel_torque``, to the left and right torques of the waypoint navigator
 (residual policy learning, Silver et al. 2018, arXiv:1812.06298: the agent starts from the
 classical controller and learns corrections to it; a zero action drives exactly as the
-navigator does).
+navigator does). ``torque_time_constant`` (s, default 0: none) puts a first-order lag between
+the torques an action asks for and those the motors are asked, as the navigator smooths its
+own (``NavigatorConfig.torque_time_constant``, 0.05 s): a feed-forward policy cannot low-pass
+what it reads, and under sensor noise its step-to-step torque changes cost energy.
 
 ## Observation space
 float32 Box, each entry scaled to about [-1, 1] and clipped to [-10, 10], made of blocks
@@ -172,6 +175,7 @@ from skidsteer_env.scenarios.course_run import course_terrain
 from skidsteer_env.sim import Simulator
 from skidsteer_env.terrain.composite import Terrain
 from skidsteer_env.vehicle.drive import DriveCommand
+from skidsteer_env.wheels import WHEELS
 from skidsteer_env.worlds import HoldsWorld
 
 __all__ = [
@@ -276,6 +280,7 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self._start_noise(rng)
         self._substeps = max(1, round(1.0 / (cfg.control_rate * self.sim.dt)))
         self.previous_action = np.zeros(self.action_space.shape, dtype=np.float32)
+        self._torque = np.zeros(WHEELS.count)  # the lag's state: the torques applied, N m
         self.navigator = Navigator(self.path, self.sim.cfg, speed=self.target_speed)
         self.task = CourseTask(self.navigator, self.target_speed, self.target_length,
                                cfg.max_episode_time, cfg.reward)  # fmt: skip
@@ -393,9 +398,9 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             raise RuntimeError("call reset() before step()")
         sim, act = self.sim, self.action_type
         a = act.checked(action)
-        torque = act.wheel_torque(a, sim.cfg.drive.max_wheel_torque)
-        sim.step(DriveCommand(wheel_torque=torque), self._substeps)
         step_time = self._substeps * sim.dt
+        torque = self._lagged(act.wheel_torque(a, sim.cfg.drive.max_wheel_torque), step_time)
+        sim.step(DriveCommand(wheel_torque=torque), self._substeps)
         self.episode_time += step_time
         out = self.task.step(sim, a, self.previous_action, step_time)
         if out.problem is not None:  # the world keeps no state of its failure: a fresh one
@@ -452,6 +457,17 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         (:func:`~skidsteer_env.envs.observations.sensor_std`), or None without noise: what a
         state estimator is told of its sensors."""
         return sensor_std(self._noise_std) if self._noise_std > 0.0 else None
+
+    def _lagged(self, torque: np.ndarray, dt: float) -> np.ndarray:
+        """The wheel torques (6,) N m applied this step for the ``torque`` asked: through the
+        first-order lag ``torque_time_constant`` (exact over a step of ``dt`` s held
+        constant), or as asked without one. The same lag as the navigator's own torque
+        smoothing (``NavigatorConfig.torque_time_constant``), for a learned policy."""
+        tau = self.config.torque_time_constant
+        if tau <= 0.0:
+            return torque
+        self._torque += (1.0 - math.exp(-dt / tau)) * (torque - self._torque)
+        return self._torque.copy()
 
     @property
     def step_time(self) -> float:

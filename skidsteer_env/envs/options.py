@@ -217,6 +217,9 @@ class CourseFollowingConfig(OptionSection):
     residual_scale: Number = number_field(
         0.2, 0.0, 2.0, "residual actions: fraction of the maximum wheel torque", lo_open=True
     )
+    torque_time_constant: Number = number_field(
+        0.0, 0.0, 1.0, "first-order lag on the wheel torques the action asks for; 0: none", "s"
+    )
     reward: RewardWeights = Field(default_factory=RewardWeights, description="reward weights")
     randomise: Randomisation = Field(
         default_factory=Randomisation, description="domain randomisation"
