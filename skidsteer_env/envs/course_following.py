@@ -150,6 +150,7 @@ from skidsteer_env.control.navigator import Navigator
 from skidsteer_env.courses import load_course
 from skidsteer_env.courses.course import Course
 from skidsteer_env.courses.procedural import random_course
+from skidsteer_env.effects.torque_lag import lag
 from skidsteer_env.envs.actions import ActionType, make_action_type
 from skidsteer_env.envs.observations import (
     LOOKAHEAD_M,
@@ -281,6 +282,8 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         self._substeps = max(1, round(1.0 / (cfg.control_rate * self.sim.dt)))
         self.previous_action = np.zeros(self.action_space.shape, dtype=np.float32)
         self._torque = np.zeros(WHEELS.count)  # the lag's state: the torques applied, N m
+        tau = cfg.torque_time_constant  # the lag's decay over one (fixed) step, or None
+        self._torque_decay = math.exp(-self.step_time / tau) if tau > 0.0 else None
         self.navigator = Navigator(self.path, self.sim.cfg, speed=self.target_speed)
         self.task = CourseTask(self.navigator, self.target_speed, self.target_length,
                                cfg.max_episode_time, cfg.reward)  # fmt: skip
@@ -398,9 +401,9 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             raise RuntimeError("call reset() before step()")
         sim, act = self.sim, self.action_type
         a = act.checked(action)
-        step_time = self._substeps * sim.dt
-        torque = self._lagged(act.wheel_torque(a, sim.cfg.drive.max_wheel_torque), step_time)
+        torque = self._lagged(act.wheel_torque(a, sim.cfg.drive.max_wheel_torque))
         sim.step(DriveCommand(wheel_torque=torque), self._substeps)
+        step_time = self._substeps * sim.dt
         self.episode_time += step_time
         out = self.task.step(sim, a, self.previous_action, step_time)
         if out.problem is not None:  # the world keeps no state of its failure: a fresh one
@@ -458,15 +461,13 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         state estimator is told of its sensors."""
         return sensor_std(self._noise_std) if self._noise_std > 0.0 else None
 
-    def _lagged(self, torque: np.ndarray, dt: float) -> np.ndarray:
+    def _lagged(self, torque: np.ndarray) -> np.ndarray:
         """The wheel torques (6,) N m applied this step for the ``torque`` asked: through the
-        first-order lag ``torque_time_constant`` (exact over a step of ``dt`` s held
-        constant), or as asked without one. The same lag as the navigator's own torque
-        smoothing (``NavigatorConfig.torque_time_constant``), for a learned policy."""
-        tau = self.config.torque_time_constant
-        if tau <= 0.0:
+        first-order lag ``torque_time_constant`` (exact over a step held constant: the
+        ``torque_lag`` effect's kernel), or as asked without one."""
+        if self._torque_decay is None:
             return torque
-        self._torque += (1.0 - math.exp(-dt / tau)) * (torque - self._torque)
+        lag(torque, self._torque_decay, self._torque)
         return self._torque.copy()
 
     @property
