@@ -16,6 +16,12 @@ policy's mean action and the label, Adam at PPO's learning rate times ``weight *
 Adam's steps do not scale with the loss, so the decay acts on the step size, not on a loss
 weight. ``train/anchor_loss`` in the log is the mean before the step (squared units of the
 action), ``train/anchor_lr`` its step size.
+
+``smoothness`` adds to the cloning loss that weight times the mean squared change of the mean
+action from each rollout state to the next of its episode (Mysore et al. 2021, CAPS; see
+``agents.imitation.temporal_change``): the expert's labels say where the action should be, not
+how still it should stay, and a policy fitted to them is free to chatter between them, which
+under sensor noise costs power. ``train/action_change`` in the log is that mean before the step.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ import numpy as np
 from pydantic import Field, field_validator
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
-from agents.imitation import Fit, check_expert, fit_actor
+from agents.imitation import Fit, check_expert, fit_actor, temporal_change
 from agents.mirror_ppo import MirrorPPO
 from agents.settings import TrainSection
 from skidsteer_env.config.checked import Number, Whole, number_field, whole_field
@@ -47,6 +53,10 @@ class AnchorConfig(TrainSection):
     )  # fmt: skip
     decay: Number = number_field(0.99, 0.0, 1.0, "its factor per PPO update", lo_open=True)
     passes: Whole = whole_field(1, 1, 100, "over the rollout's states after each update")
+    smoothness: Number = number_field(
+        0.0, 0.0, 100.0, "weight of the mean squared change of the mean action from a state "
+        "to the next in its episode, against the cloning error (CAPS' temporal term)",
+    )  # fmt: skip
 
     @field_validator("expert", mode="before")
     @classmethod
@@ -134,9 +144,35 @@ class AnchoredPPO(MirrorPPO):
         import torch
 
         obs = self._rollout_states()
+        successors = self.rollout_successors()
+        x = torch.as_tensor(obs)
         with torch.no_grad():
-            mean = self.policy.get_distribution(torch.as_tensor(obs)).distribution.mean
+            mean = self.policy.get_distribution(x).distribution.mean
             before = float(torch.nn.functional.mse_loss(mean, torch.as_tensor(labels)))
+            change = temporal_change(self.policy, x, np.arange(len(obs)), successors, mean)
+        self.logger.record("train/action_change", float(change))
         fit = Fit(self.anchor.passes, learning_rate, self.batch_size)
-        fit_actor(self.policy, obs, labels, fit, np.random.default_rng(self.num_timesteps))
+        fit_actor(self.policy, obs, labels, fit, np.random.default_rng(self.num_timesteps),
+                  self.anchor.smoothness, successors)  # fmt: skip
         return before
+
+    def rollout_successors(self) -> np.ndarray:
+        """For each row of :meth:`_rollout_states`, the row of the state after it in the same
+        worker's episode, -1 after the rollout's last step or an episode's end, (n,)."""
+        return successors(self.rollout_buffer.episode_starts, self.rollout_buffer.generator_ready)
+
+
+def successors(episode_starts: np.ndarray, by_worker: bool) -> np.ndarray:
+    """The row of each state's successor in a rollout flattened by step (``by_worker`` False:
+    row ``t * workers + w``) or by worker (True: ``w * steps + t``, as PPO's update leaves the
+    buffer), -1 where there is none; ``episode_starts`` (steps, workers): 1 where that state
+    began an episode (SB3's rollout buffer)."""
+    steps, workers = episode_starts.shape
+    t, w = np.meshgrid(np.arange(steps), np.arange(workers), indexing="ij")
+    row = w * steps + t if by_worker else t * workers + w
+    following = np.full((steps, workers), -1)
+    goes_on = episode_starts[1:] == 0
+    following[:-1][goes_on] = row[1:][goes_on]
+    out = np.empty(steps * workers, dtype=np.int64)
+    out[row.ravel()] = following.ravel()
+    return out

@@ -263,9 +263,13 @@ def _minimise(params: list, loss_of: Any, n: int, fit: Fit, rng: np.random.Gener
 
 
 def fit_actor(policy: Any, obs: np.ndarray, labels: np.ndarray, fit: Fit,
-              rng: np.random.Generator) -> float:  # fmt: skip
+              rng: np.random.Generator, smoothness: float = 0.0,
+              successors: np.ndarray | None = None) -> float:  # fmt: skip
     """Fit the policy's mean action to ``labels`` (normalised ``obs``, (n, obs); labels (n,
-    act)); the last epoch's mean squared error."""
+    act)); the last epoch's mean loss. With ``smoothness`` > 0 the loss adds that weight times
+    the mean squared change of the mean action from each state to its successor in the same
+    episode (``successors`` (n,): the row of the next state, -1 for none; see
+    :func:`temporal_change`)."""
     import torch
 
     params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
@@ -273,9 +277,34 @@ def fit_actor(policy: Any, obs: np.ndarray, labels: np.ndarray, fit: Fit,
 
     def loss_of(idx):
         mean = policy.get_distribution(x[idx]).distribution.mean
-        return torch.nn.functional.mse_loss(mean, y[idx])
+        loss = torch.nn.functional.mse_loss(mean, y[idx])
+        if smoothness > 0.0:
+            loss = loss + smoothness * temporal_change(policy, x, idx, successors, mean)
+        return loss
 
     return _minimise(params, loss_of, len(x), fit, rng)
+
+
+def temporal_change(
+    policy: Any, x: Any, rows: np.ndarray, successors: np.ndarray, mean: Any = None
+) -> Any:
+    """Mean squared change of the policy's mean action from the states ``x[rows]`` to their
+    successors (``successors[rows]``, -1 where the episode ended), in squared action units; a
+    torch scalar, zero when no row has a successor. The temporal term of Mysore, Mabsout,
+    Mancuso and Saenko (2021, "Regularizing Action Policies for Smooth Control with
+    Reinforcement Learning", ICRA; CAPS): a policy whose action jitters from one step to the
+    next draws power for nothing, and under sensor noise it passes the noise to the motors.
+    ``mean``: the mean actions at ``x[rows]`` when already computed."""
+    import torch
+
+    rows = np.asarray(rows)
+    has_next = successors[rows] >= 0
+    if not has_next.any():
+        return torch.zeros(())
+    if mean is None:
+        mean = policy.get_distribution(x[rows]).distribution.mean
+    following = policy.get_distribution(x[successors[rows[has_next]]]).distribution.mean
+    return torch.nn.functional.mse_loss(mean[torch.as_tensor(has_next)], following)
 
 
 def fit_critic(policy: Any, obs: np.ndarray, returns: np.ndarray, cfg: ImitationConfig,

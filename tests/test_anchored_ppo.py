@@ -74,6 +74,82 @@ def test_the_cloning_step_takes_the_policy_to_the_navigator_s_actions():
     assert after < 0.1 * before
 
 
+@pytest.mark.parametrize("by_worker", [False, True])
+def test_each_rollout_state_s_successor_is_the_next_state_of_its_worker_s_episode(by_worker):
+    from agents.anchored_ppo import successors
+
+    steps, workers = 6, 3
+    starts = np.zeros((steps, workers))
+    starts[0] = 1
+    starts[3, 1] = starts[5, 2] = 1  # worker 1 reset before step 3, worker 2 before step 5
+    t, w = np.meshgrid(np.arange(steps), np.arange(workers), indexing="ij")
+    step_of, worker_of = (t.T, w.T) if by_worker else (t, w)  # the row's step and worker
+    step_of, worker_of = step_of.ravel(), worker_of.ravel()
+    nxt = successors(starts, by_worker)
+    for row, following in enumerate(nxt):
+        step, worker = step_of[row], worker_of[row]
+        ends = step == steps - 1 or starts[step + 1, worker] == 1
+        if ends:
+            assert following == -1
+        else:
+            assert (step_of[following], worker_of[following]) == (step + 1, worker)
+
+
+def _chatter_fit(smoothness: float) -> float:
+    """A policy fitted to labels that flip sign every step; the mean squared change of its
+    action from step to step afterwards."""
+    import torch
+    from gymnasium import spaces
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    from agents.imitation import Fit, fit_actor, temporal_change
+
+    torch.manual_seed(0)
+    box = spaces.Box(-1.0, 1.0, (2,), np.float32)
+    policy = ActorCriticPolicy(box, box, lambda _: 1e-3)
+    steps = 200
+    flip = np.where(np.arange(steps) % 2 == 0, 1.0, -1.0)
+    obs = np.stack([np.linspace(-1, 1, steps), flip], axis=1).astype(np.float32)
+    labels = np.stack([0.3 * obs[:, 0], 0.5 * flip], axis=1).astype(np.float32)
+    nxt = np.append(np.arange(1, steps), -1)
+    fit_actor(policy, obs, labels, Fit(300, 3e-3, 50), np.random.default_rng(0), smoothness, nxt)
+    with torch.no_grad():
+        return float(temporal_change(policy, torch.as_tensor(obs), np.arange(steps), nxt))
+
+
+def test_the_smoothness_term_stills_a_policy_that_would_chatter_with_its_labels():
+    chatter, smooth = _chatter_fit(0.0), _chatter_fit(10.0)
+    assert chatter > 0.5 * 0.5  # the labels' own change is 1.0 per step on one of two actions
+    assert smooth < 0.1 * chatter
+
+
+@pytest.mark.train("anchored PPO with the smoothness term")
+def test_each_state_s_successor_holds_the_action_taken_there_and_the_smoothness_term_stills_it():
+    options = OPTIONS | {"observation_extras": ["previous_action"]}  # the last 2 entries
+    model, _ = _model(lambda: ObservationExpert(gym.make(ENV_ID, **options)), n_envs=2,
+                      weight=1e-6, smoothness=10.0, passes=30)  # fmt: skip
+    model.learn(128)  # the update flattened the buffer by worker; the rollout crossed resets
+    buffer, nxt = model.rollout_buffer, model.rollout_successors()
+    obs, actions = model._rollout_states(), buffer.actions.reshape(-1, 2)
+    has_next = nxt >= 0
+    assert 0 < (~has_next).sum() - 2 <= buffer.episode_starts.sum()  # ends and resets only
+    np.testing.assert_allclose(obs[nxt[has_next], -2:], np.clip(actions[has_next], -1, 1),
+                               atol=1e-6)  # fmt: skip
+
+    import torch
+
+    from agents.imitation import temporal_change
+
+    def change() -> float:
+        with torch.no_grad():
+            return float(temporal_change(model.policy, torch.as_tensor(obs), np.arange(len(obs)),
+                                         nxt))  # fmt: skip
+
+    before = change()
+    model.clone_step(model.rollout_labels(), 3e-3)
+    assert change() < 0.5 * before
+
+
 def test_the_expert_is_queried_once_per_state_however_often_it_is_asked():
     from agents.imitation import ExpertLabels
 
