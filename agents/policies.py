@@ -234,7 +234,8 @@ class SB3Policy:
     """
 
     ENV_KEYS = ("action_type", "residual_scale", "control_rate", "observation_extras", "reward",
-                "state_estimator", "torque_time_constant")  # fmt: skip
+                "state_estimator", "torque_time_constant", "slip_limit", "slip_gain",
+                "slip_speed_floor")  # fmt: skip
 
     def __init__(self, path: str | os.PathLike) -> None:
         path = Path(path)

@@ -40,6 +40,7 @@ import numpy as np
 from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.config.vehicle import VehicleConfig, wheel_centre_design
 from skidsteer_env.control.path import Path, Projection, wrap_angle
+from skidsteer_env.control.traction import slip_limited
 from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.wheels import WHEELS
 
@@ -145,19 +146,12 @@ class Navigator:
         """The (left, right) torques, N m, cut where a side slips past ``slip_limit`` (module
         docstring); ``state``: the :class:`VehicleState`."""
         cfg = self.cfg
-        i = float(cfg.slip_limit)
         v, r = float(state.velocity_body[0]), float(state.omega_body[2])
-        ground = (v - 0.5 * r * self.track, v + 0.5 * r * self.track)  # left, right side
-        out = torque.copy()
-        for k, (side, v_side) in enumerate(zip(self._sides, ground, strict=True)):
-            slip = float(np.mean(state.wheel_speed[side])) * self.radius - v_side
-            if slip * torque[k] <= 0.0:
-                continue  # the torque works against the slip: it reduces it
-            driving = slip * v_side > 0.0
-            allowed = (i / (1.0 - i) if driving else i) * abs(v_side) + cfg.slip_speed_floor
-            cut = cfg.slip_gain * self.max_torque * max(abs(slip) - allowed, 0.0)
-            out[k] = math.copysign(max(abs(torque[k]) - cut, 0.0), torque[k])
-        return out
+        ground = np.array([v - 0.5 * r * self.track, v + 0.5 * r * self.track])  # left, right
+        surface = np.array([np.mean(state.wheel_speed[side]) for side in self._sides])
+        return slip_limited(torque, surface * self.radius - ground, ground,
+                            float(cfg.slip_limit), cfg.slip_gain * self.max_torque,
+                            cfg.slip_speed_floor)  # fmt: skip
 
     def __call__(self, sim) -> DriveCommand:
         """Controller for :meth:`Simulator.run` (called every 1/control_rate s)."""

@@ -21,6 +21,11 @@ navigator does). ``torque_time_constant`` (s, default 0: none) puts a first-orde
 the torques an action asks for and those the motors are asked, as the navigator smooths its
 own (``NavigatorConfig.torque_time_constant``, 0.05 s): a feed-forward policy cannot low-pass
 what it reads, and under sensor noise its step-to-step torque changes cost energy.
+``slip_limit`` (default None: off) then cuts each wheel's torque where its slip speed passes the
+slip ratio ``slip_limit`` plus ``slip_speed_floor`` m/s, by ``slip_gain`` x ``max_wheel_torque``
+per m/s of excess (``control.traction``; the navigator's traction control, per wheel as in-hub
+motor controllers do it): on a soft grade under a power limit a spinning wheel otherwise draws
+the power the others need.
 
 ## Observation space
 float32 Box, each entry scaled to about [-1, 1] and clipped to [-10, 10], made of blocks
@@ -147,6 +152,7 @@ from skidsteer_env.config import SimConfig, load_vehicle, with_overrides
 from skidsteer_env.config.vehicle import VehicleConfig
 from skidsteer_env.control.estimator import SOC_DRIFT, RandomWalkFilter, StateEstimator
 from skidsteer_env.control.navigator import Navigator
+from skidsteer_env.control.traction import slip_limited
 from skidsteer_env.courses import load_course
 from skidsteer_env.courses.course import Course
 from skidsteer_env.courses.procedural import random_course
@@ -401,7 +407,9 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             raise RuntimeError("call reset() before step()")
         sim, act = self.sim, self.action_type
         a = act.checked(action)
-        torque = self._lagged(act.wheel_torque(a, sim.cfg.drive.max_wheel_torque))
+        torque = self._traction_limited(
+            self._lagged(act.wheel_torque(a, sim.cfg.drive.max_wheel_torque))
+        )
         sim.step(DriveCommand(wheel_torque=torque), self._substeps)
         step_time = self._substeps * sim.dt
         self.episode_time += step_time
@@ -469,6 +477,19 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             return torque
         lag(torque, self._torque_decay, self._torque)
         return self._torque.copy()
+
+    def _traction_limited(self, torque: np.ndarray) -> np.ndarray:
+        """The wheel torques (6,) N m after ``slip_limit``'s traction control, each wheel's slip
+        speed against its side's ground speed (v -+ r b / 2), or ``torque`` without it."""
+        cfg = self.config
+        if cfg.slip_limit is None:
+            return torque
+        state, half_track = self.sim.state, 0.5 * self.navigator.track
+        v, r = float(state.velocity_body[0]), float(state.omega_body[2])
+        ground = np.where(WHEELS.left, v - r * half_track, v + r * half_track)
+        slip = state.wheel_speed * self.sim.cfg.tire.radius - ground
+        gain = cfg.slip_gain * self.sim.cfg.drive.max_wheel_torque
+        return slip_limited(torque, slip, ground, cfg.slip_limit, gain, cfg.slip_speed_floor)
 
     @property
     def step_time(self) -> float:

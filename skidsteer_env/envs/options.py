@@ -220,6 +220,17 @@ class CourseFollowingConfig(OptionSection):
     torque_time_constant: Number = number_field(
         0.0, 0.0, 1.0, "first-order lag on the wheel torques the action asks for; 0: none", "s"
     )
+    slip_limit: Number | None = number_field(
+        None, 0.0, 0.95, "traction control on each wheel: largest slip ratio (None: off)",
+        lo_open=True,
+    )  # fmt: skip
+    slip_gain: Number = number_field(
+        0.2, 0.0, 10.0, "traction control: torque cut per m/s of excess slip, of max torque",
+        lo_open=True,
+    )  # fmt: skip
+    slip_speed_floor: Number = number_field(
+        2.0, 0.0, 10.0, "traction control: slip speed always allowed", "m/s"
+    )
     reward: RewardWeights = Field(default_factory=RewardWeights, description="reward weights")
     randomise: Randomisation = Field(
         default_factory=Randomisation, description="domain randomisation"
