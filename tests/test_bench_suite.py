@@ -147,3 +147,24 @@ def test_a_part_of_a_suite_stores_its_episodes_under_the_whole_suite_s_keys(tmp_
 def test_only_needs_a_suite(tmp_path, capsys):
     assert main(["bench", "--only", "cases", "--out", str(tmp_path / "o")]) == 2
     assert "given without --suite" in capsys.readouterr().err
+
+
+def test_a_suite_option_a_policy_s_config_sets_otherwise_is_refused_before_anything_runs(
+    tmp_path, capsys
+):
+    policy = "assets/policies/candidates/ppo_pure_filtered_mpc_wide_tc/model.zip"  # slip 0.5
+    suite = yaml.safe_load(suite_path("validation").read_text())
+    suite["courses"], suite["cases"] = [], suite["cases"][:1]
+    for slip, refused in ((0.3, True), (0.5, False)):
+        suite["cases"][0]["options"] = {"slip_limit": slip}
+        path = tmp_path / f"slip{slip}.yaml"
+        path.write_text(yaml.safe_dump(suite))
+        if refused:
+            out = tmp_path / "o"
+            assert main(["bench", "--suite", str(path), "--policy", policy, "--out", str(out)]) == 2
+            err = capsys.readouterr().err
+            assert "slip_limit" in err and "Traceback" not in err and not out.exists()
+        else:
+            from skidsteer_env.bench.protocol import check_options
+
+            check_options(suite_settings(load_suite(path), (policy,)))  # agreeing: no error

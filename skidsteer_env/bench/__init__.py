@@ -45,6 +45,7 @@ from skidsteer_env.bench.protocol import (
     DEFAULT_START,
     REFERENCE,
     Settings,
+    check_options,
     episode_seed,
     tasks,
 )
@@ -114,6 +115,7 @@ def bench(
     again (:mod:`skidsteer_env.bench.store`): a stopped benchmark resumes."""
     from skidsteer_env.scenarios.base import run_metadata
 
+    check_options(settings)
     store = EpisodeStore(out_dir, settings) if out_dir is not None else None
     todo = tasks(settings)
     results = run_all(settings, todo, jobs, progress, store)

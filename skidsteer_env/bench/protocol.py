@@ -137,12 +137,36 @@ def make_env(task: Task, settings: Settings):
 
     model = None if is_tracker(task.policy) else _model(task.policy)
     length = course_length(task.course, settings.max_distance)
+    carried = model.env_kwargs if model is not None else {}
+    options = episode_options(settings.env_options(task.course), carried, task.policy)
     env = gym.make(
         "SkidSteer/CourseFollowing-v0", course=task.course, max_distance=settings.max_distance,
-        max_episode_time=time_limit(task.course, length), **settings.env_options(task.course),
-        **(model.env_kwargs if model is not None else {}),
+        max_episode_time=time_limit(task.course, length), **options,
     )  # fmt: skip
     return env, model or NavigatorPolicy(env, tracker_config(task.policy))
+
+
+def check_options(settings: Settings) -> None:
+    """Refuse, before any episode runs, a learned policy whose ``config.yaml`` sets an
+    environment option a course's options set otherwise (:func:`episode_options`)."""
+    from agents.policies import is_tracker
+
+    for policy in settings.policies:
+        if not is_tracker(policy):
+            for course in settings.courses:
+                episode_options(settings.env_options(course), _model(policy).env_kwargs, policy)
+
+
+def episode_options(case: dict[str, Any], policy: dict[str, Any], name: str) -> dict[str, Any]:
+    """The environment options of an episode: the case's (a suite's ``options``) and those a
+    learned policy's ``config.yaml`` carries; a key both set must agree (ConfigError)."""
+    from skidsteer_env.errors import ConfigError
+
+    for key in case.keys() & policy.keys():
+        if case[key] != policy[key]:
+            problem = f"the policy's config sets {policy[key]!r}, the suite's options {case[key]!r}"
+            raise ConfigError(name, key, problem, "the same value, or one of them")
+    return case | policy
 
 
 def run_task(
