@@ -40,7 +40,7 @@ import numpy as np
 from skidsteer_env.config.navigator import NavigatorConfig
 from skidsteer_env.config.vehicle import VehicleConfig, wheel_centre_design
 from skidsteer_env.control.path import Path, Projection, wrap_angle
-from skidsteer_env.control.traction import slip_limited
+from skidsteer_env.control.traction import side_ground_speeds, slip_limited
 from skidsteer_env.vehicle.drive import DriveCommand
 from skidsteer_env.wheels import WHEELS
 
@@ -146,8 +146,7 @@ class Navigator:
         """The (left, right) torques, N m, cut where a side slips past ``slip_limit`` (module
         docstring); ``state``: the :class:`VehicleState`."""
         cfg = self.cfg
-        v, r = float(state.velocity_body[0]), float(state.omega_body[2])
-        ground = np.array([v - 0.5 * r * self.track, v + 0.5 * r * self.track])  # left, right
+        ground = side_ground_speeds(state, self.track)
         surface = np.array([np.mean(state.wheel_speed[side]) for side in self._sides])
         return slip_limited(torque, surface * self.radius - ground, ground,
                             float(cfg.slip_limit), cfg.slip_gain * self.max_torque,

@@ -17,6 +17,13 @@ from __future__ import annotations
 import numpy as np
 
 
+def side_ground_speeds(state, track: float) -> np.ndarray:
+    """The ground speeds of the (left, right) sides' contacts, m/s: v -+ r b / 2 (``state`` a
+    :class:`VehicleState`: body forward speed v and yaw rate r; ``track`` b, m)."""
+    v, r = float(state.velocity_body[0]), float(state.omega_body[2])
+    return np.array([v - 0.5 * r * track, v + 0.5 * r * track])
+
+
 def slip_limited(torque: np.ndarray, slip_speed: np.ndarray, ground_speed: np.ndarray,
                  limit: float, gain: float, floor: float) -> np.ndarray:  # fmt: skip
     """The torques (N m, any shape) after the cut of the module docstring; ``slip_speed``:

@@ -152,7 +152,7 @@ from skidsteer_env.config import SimConfig, load_vehicle, with_overrides
 from skidsteer_env.config.vehicle import VehicleConfig
 from skidsteer_env.control.estimator import SOC_DRIFT, RandomWalkFilter, StateEstimator
 from skidsteer_env.control.navigator import Navigator
-from skidsteer_env.control.traction import slip_limited
+from skidsteer_env.control.traction import side_ground_speeds, slip_limited
 from skidsteer_env.courses import load_course
 from skidsteer_env.courses.course import Course
 from skidsteer_env.courses.procedural import random_course
@@ -484,9 +484,8 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
         cfg = self.config
         if cfg.slip_limit is None:
             return torque
-        state, half_track = self.sim.state, 0.5 * self.navigator.track
-        v, r = float(state.velocity_body[0]), float(state.omega_body[2])
-        ground = np.where(WHEELS.left, v - r * half_track, v + r * half_track)
+        state = self.sim.state
+        ground = side_ground_speeds(state, self.navigator.track)[WHEELS.side]
         slip = state.wheel_speed * self.sim.cfg.tire.radius - ground
         gain = cfg.slip_gain * self.sim.cfg.drive.max_wheel_torque
         return slip_limited(torque, slip, ground, cfg.slip_limit, gain, cfg.slip_speed_floor)
