@@ -49,7 +49,14 @@ import gymnasium as gym
 import numpy as np
 from pydantic import Field, StrictBool, field_validator
 
-from agents.policies import NavigatorPolicy, SB3Policy, is_tracker, model_config, tracker_config
+from agents.policies import (
+    NavigatorPolicy,
+    SB3Policy,
+    is_tracker,
+    model_config,
+    tracker_config,
+    tracker_env_options,
+)
 from agents.settings import TrainSection
 from skidsteer_env.config.checked import Number, Whole, number_field, whole_field
 from skidsteer_env.envs.course_following import OBS_SIZE
@@ -90,6 +97,9 @@ def check_expert(expert: Any, key: str) -> None:
         raise ConfigError("train.py", key, repr(expert), EXPERTS)
     if is_tracker(expert):
         tracker_config(expert)
+        if tracker_env_options(expert):  # the expert labels in the run's environment
+            raise ConfigError("train.py", key, f"{expert}: env.* options",
+                              "the run's own env section for environment options")  # fmt: skip
     else:
         residual_scale(expert, key)
 

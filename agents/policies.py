@@ -15,6 +15,11 @@ or a saved SB3 model, into a policy.
 traction control): :func:`tracker_config`. ``"NAME:tuned"`` is its shipped tuned settings,
 ``assets/baselines/{stanley,mpc,navigator-tc}.yaml`` (``navigator:tuned`` is the navigator
 with tuned traction control), and ``"NAME:tuned,KEY=VALUE"`` those with an override.
+An item ``env.KEY=VALUE`` is an option of the environment the tracker drives, not a setting of
+the tracker: one of the actuator options a learned policy's ``config.yaml`` may carry too
+(:data:`TRACKER_ENV_KEYS`), so that a tracker and a policy can be run behind the same
+per-wheel traction control (``mpc:tuned,env.slip_limit=0.5``): :func:`tracker_env_options`.
+``slip_limit`` without ``env.`` is the navigator's own traction control, per side.
 """
 
 from __future__ import annotations
@@ -43,6 +48,10 @@ TRACKERS: dict[str, tuple[type[NavigatorConfig], type[Navigator]]] = {
 }
 TUNED = "tuned"
 TUNED_FILES = {NAVIGATOR: "navigator-tc.yaml", "stanley": "stanley.yaml", "mpc": "mpc.yaml"}
+ENV_PREFIX = "env."
+# environment options between a tracker's action and the wheels (the torque lag, per-wheel
+# traction control); the others would change what the tracker's action means or what it sees
+TRACKER_ENV_KEYS = ("torque_time_constant", "slip_limit", "slip_gain", "slip_speed_floor")
 
 
 def is_navigator(policy: str) -> bool:
@@ -79,25 +88,60 @@ def tracker_config(policy: str) -> NavigatorConfig:
     if name is None:
         allowed = ", ".join(f"{n}[:KEY=VALUE,...]" for n in TRACKERS)
         raise ConfigError(policy, "policy", "not a classical tracker", allowed)
-    import yaml
     from pydantic import ValidationError
 
     section = TRACKERS[name][0]
     overrides: dict[str, Any] = {}
-    for item in filter(None, policy[len(name) + 1 :].split(",")):
-        if item.strip() == TUNED:
+    for key, value in _spec_items(policy, name):
+        if key == TUNED:
             overrides |= tuned_settings(name)
-            continue
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(policy, item, "not KEY=VALUE", f"{name}:KEY=VALUE,...")
-        overrides[key.strip()] = yaml.safe_load(value)
+        elif not key.startswith(ENV_PREFIX):
+            overrides[key] = value
     try:
         return section(**overrides)
     except ValidationError as exc:
         err = exc.errors()[0]
         key = ".".join(str(part) for part in err["loc"])
         raise ConfigError(policy, key, err["msg"], f"a {section.__name__} setting") from None
+
+
+def tracker_env_options(policy: str) -> dict[str, Any]:
+    """The environment options a tracker policy name sets (its ``env.KEY=VALUE`` items, module
+    docstring), checked as the environment checks them; {} for any other policy. A ConfigError
+    names a key outside :data:`TRACKER_ENV_KEYS` or a value the environment refuses."""
+    name = tracker_name(policy)
+    if name is None:
+        return {}
+    options = {}
+    for key, value in _spec_items(policy, name):
+        if key.startswith(ENV_PREFIX):
+            option = key[len(ENV_PREFIX) :]
+            if option not in TRACKER_ENV_KEYS:
+                raise ConfigError(policy, key, "not an option a tracker may set",
+                                  ", ".join(ENV_PREFIX + k for k in TRACKER_ENV_KEYS))  # fmt: skip
+            options[option] = value
+    if options:
+        from skidsteer_env.envs.options import CourseFollowingConfig
+
+        CourseFollowingConfig(**options)
+    return options
+
+
+def _spec_items(policy: str, name: str) -> list[tuple[str, Any]]:
+    """The ``KEY=VALUE`` items after ``NAME:`` (values read as YAML scalars), ``(TUNED, None)``
+    for ``tuned``; a ConfigError names a malformed item."""
+    import yaml
+
+    items: list[tuple[str, Any]] = []
+    for item in filter(None, policy[len(name) + 1 :].split(",")):
+        if item.strip() == TUNED:
+            items.append((TUNED, None))
+            continue
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(policy, item, "not KEY=VALUE", f"{name}:KEY=VALUE,...")
+        items.append((key.strip(), yaml.safe_load(value)))
+    return items
 
 
 def tuned_settings(name: str) -> dict[str, Any]:

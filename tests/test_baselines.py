@@ -9,7 +9,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from agents.policies import TRACKERS, TUNED_FILES, tracker_config, tuned_settings
+from agents.policies import (
+    TRACKERS,
+    TUNED_FILES,
+    tracker_config,
+    tracker_env_options,
+    tuned_settings,
+)
 from skidsteer_env.config import load_vehicle
 from skidsteer_env.config.trackers import MpcConfig
 from skidsteer_env.control.mpc import LinearModelMPC
@@ -134,10 +140,14 @@ def test_a_failed_solve_keeps_the_previous_plan_and_is_counted():
     ("stanley:gain=2", "gain"), ("stanley:control_point=0", "control_point"),
     ("mpc:horizon_steps=1", "horizon_steps"), ("mpc:weight_lateral=-1", "weight_lateral"),
     ("mpc:slip_scale", "slip_scale"),
+    ("mpc:env.slip_limit=2", "slip_limit"),  # the environment's own range check
+    ("mpc:env.observation_noise=0.1", "env.observation_noise"),  # not between action and wheel
+    ("mpc:env.action_type=six", "env.action_type"),
 ])  # fmt: skip
 def test_a_bad_tracker_setting_is_refused_naming_the_key(name, key):
     with pytest.raises(ConfigError) as info:
         tracker_config(name)
+        tracker_env_options(name)
     assert key in str(info.value)
 
 
@@ -146,6 +156,33 @@ def test_tracker_names_give_their_settings():
     assert (cfg.stanley_gain, cfg.control_point) == (2.5, 4.0)
     assert type(tracker_config("mpc")) is MpcConfig
     assert tracker_config("mpc:tuned,slip_scale=0").slip_scale == 0.0
+
+
+def test_env_items_of_a_tracker_name_are_environment_options_not_tracker_settings():
+    name = "mpc:tuned,env.slip_limit=0.5,slip_scale=0,env.slip_gain=0.3"
+    assert tracker_env_options(name) == {"slip_limit": 0.5, "slip_gain": 0.3}
+    cfg = tracker_config(name)
+    assert cfg.slip_scale == 0.0 and cfg.slip_limit is None  # the navigator's own TC stays off
+    assert tracker_env_options("mpc:tuned") == {} == tracker_env_options("runs/x/model.zip")
+
+
+def test_a_tracker_with_env_options_is_stored_apart_and_drives_behind_them():
+    """The store keys an episode by the policy's digest: a tracker behind per-wheel traction
+    control is another policy; its episode's environment has the option."""
+    from skidsteer_env.bench import Settings
+    from skidsteer_env.bench.protocol import Task, make_env
+    from skidsteer_env.bench.store import policy_digest
+
+    plain, behind = "mpc:tuned", "mpc:tuned,env.slip_limit=0.5"
+    assert policy_digest(plain) != policy_digest(behind)
+    assert policy_digest(behind) == policy_digest("mpc:tuned,env.slip_limit=0.50")
+    course = "procedural:7:0.5:300"
+    for name, slip in ((plain, None), (behind, 0.5)):
+        env, _ = make_env(Task(name, course, 0, 1), Settings((name,), (course,), 1))
+        try:
+            assert env.unwrapped.config.slip_limit == slip
+        finally:
+            env.close()
 
 
 @pytest.mark.parametrize("name", list(TRACKERS))

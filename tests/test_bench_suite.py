@@ -12,11 +12,13 @@ import yaml
 
 from skidsteer_env.bench import Settings, stats
 from skidsteer_env.bench.analysis import strata
+from skidsteer_env.bench.protocol import check_options
 from skidsteer_env.bench.suite import SHIPPED, suite_settings
 from skidsteer_env.cli import main
 from skidsteer_env.courses import procedural
 from skidsteer_env.courses.procedural import parse_procedural_id
 from skidsteer_env.courses.suites import load_suite, suite_path
+from skidsteer_env.errors import ConfigError
 
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))
@@ -165,6 +167,7 @@ def test_a_suite_option_a_policy_s_config_sets_otherwise_is_refused_before_anyth
             err = capsys.readouterr().err
             assert "slip_limit" in err and "Traceback" not in err and not out.exists()
         else:
-            from skidsteer_env.bench.protocol import check_options
-
             check_options(suite_settings(load_suite(path), (policy,)))  # agreeing: no error
+    tracker = "mpc:tuned,env.slip_limit=0.5"  # a tracker's env items are checked the same way
+    with pytest.raises(ConfigError, match="slip_limit"):
+        check_options(suite_settings(load_suite(tmp_path / "slip0.3.yaml"), (tracker,)))

@@ -132,6 +132,7 @@ def test_a_model_that_is_no_residual_policy_is_refused_as_the_expert(tmp_path):
     ({"expert": "navigator:slip_limit=1.5"}, "slip_limit"), ({"expert": "pilot"}, "no model"),
     ({"expert": "mpc:horizon_steps=0"}, "mpc:horizon_steps=0"),
     ({"expert": "assets/policies/ppo_course_following/model.zip"}, "no model with a config"),
+    ({"expert": "mpc:tuned,env.slip_limit=0.5"}, "env section"),  # the run's env, not the expert's
 ])  # fmt: skip
 def test_bad_imitation_settings_are_named(data, fragment):
     with pytest.raises(ConfigError, match=fragment):

@@ -137,7 +137,7 @@ def make_env(task: Task, settings: Settings):
 
     model = None if is_tracker(task.policy) else _model(task.policy)
     length = course_length(task.course, settings.max_distance)
-    carried = model.env_kwargs if model is not None else {}
+    carried = policy_env_options(task.policy)
     options = episode_options(settings.env_options(task.course), carried, task.policy)
     env = gym.make(
         "SkidSteer/CourseFollowing-v0", course=task.course, max_distance=settings.max_distance,
@@ -146,25 +146,31 @@ def make_env(task: Task, settings: Settings):
     return env, model or NavigatorPolicy(env, tracker_config(task.policy))
 
 
-def check_options(settings: Settings) -> None:
-    """Refuse, before any episode runs, a learned policy whose ``config.yaml`` sets an
-    environment option a course's options set otherwise (:func:`episode_options`)."""
-    from agents.policies import is_tracker
+def policy_env_options(policy: str) -> dict[str, Any]:
+    """The environment options ``policy`` brings: those a learned policy's ``config.yaml``
+    carries, a tracker's ``env.KEY=VALUE`` items (``agents.policies.tracker_env_options``)."""
+    from agents.policies import is_tracker, tracker_env_options
 
+    return tracker_env_options(policy) if is_tracker(policy) else _model(policy).env_kwargs
+
+
+def check_options(settings: Settings) -> None:
+    """Refuse, before any episode runs, a policy that sets an environment option a course's
+    options set otherwise (:func:`episode_options`)."""
     for policy in settings.policies:
-        if not is_tracker(policy):
-            for course in settings.courses:
-                episode_options(settings.env_options(course), _model(policy).env_kwargs, policy)
+        carried = policy_env_options(policy)
+        for course in settings.courses:
+            episode_options(settings.env_options(course), carried, policy)
 
 
 def episode_options(case: dict[str, Any], policy: dict[str, Any], name: str) -> dict[str, Any]:
-    """The environment options of an episode: the case's (a suite's ``options``) and those a
-    learned policy's ``config.yaml`` carries; a key both set must agree (ConfigError)."""
+    """The environment options of an episode: the case's (a suite's ``options``) and those the
+    policy brings (:func:`policy_env_options`); a key both set must agree (ConfigError)."""
     from skidsteer_env.errors import ConfigError
 
     for key in case.keys() & policy.keys():
         if case[key] != policy[key]:
-            problem = f"the policy's config sets {policy[key]!r}, the suite's options {case[key]!r}"
+            problem = f"the policy sets {policy[key]!r}, the suite's options {case[key]!r}"
             raise ConfigError(name, key, problem, "the same value, or one of them")
     return case | policy
 

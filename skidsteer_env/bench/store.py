@@ -125,7 +125,13 @@ def policy_digest(policy: str) -> str:
     the SHA-256 of a saved model's zip and the files read beside it."""
     if policy == REFERENCE:
         return REFERENCE
-    from agents.policies import model_config, normalisation_stats, tracker_config, tracker_name
+    from agents.policies import (
+        model_config,
+        normalisation_stats,
+        tracker_config,
+        tracker_env_options,
+        tracker_name,
+    )
 
     if (name := tracker_name(policy)) is not None:
         # the estimator decides nothing without noise: the key names it only under noise
@@ -133,7 +139,9 @@ def policy_digest(policy: str) -> str:
         unnamed = {"state_estimator"} | {
             key for key, value in UNKEYED_WHEN.items() if getattr(config, key, None) == value
         }
-        return f"{name}:{config.model_dump_json(exclude=unnamed)}"
+        digest = f"{name}:{config.model_dump_json(exclude=unnamed)}"
+        env = tracker_env_options(policy)
+        return digest + (f"|env:{json.dumps(env, sort_keys=True)}" if env else "")
 
     # absolute, not resolved: a policy folder may link another's model beside its own config
     path = Path(policy).absolute()

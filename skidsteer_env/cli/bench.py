@@ -23,8 +23,9 @@ def add(sub: argparse._SubParsersAction) -> None:
     bench = sub.add_parser("bench", help="policies against the navigator over seeds, per course")
     bench.add_argument("--policy", default="navigator",
                        help="navigator, stanley or mpc (each :KEY=VALUE,... for other settings, "
-                       "e.g. navigator:slip_limit=0.5, or :tuned for the shipped tuned ones) "
-                       "or a saved SB3 model")  # fmt: skip
+                       "e.g. navigator:slip_limit=0.5, or :tuned for the shipped tuned ones, "
+                       "env.KEY=VALUE for an environment option, e.g. "
+                       "mpc:tuned,env.slip_limit=0.5) or a saved SB3 model")  # fmt: skip
     bench.add_argument("--vs", action="append", default=[], metavar="POLICY",
                        help="another policy, side by side (repeat for more)")  # fmt: skip
     bench.add_argument("--suite", default=None,
@@ -145,10 +146,11 @@ def _suite_settings(args: argparse.Namespace, policies: tuple[str, ...], shared:
 def check_policy(policy: str, flag: str = "--policy") -> None:
     """A classical tracker (``navigator``, ``stanley``, ``mpc``, each ``[:KEY=VALUE,...]`` or
     ``:tuned``) or a loadable SB3 model file (a ConfigError naming ``flag`` otherwise)."""
-    from agents.policies import is_tracker, tracker_config
+    from agents.policies import is_tracker, tracker_config, tracker_env_options
 
     if is_tracker(policy):
         tracker_config(policy)
+        tracker_env_options(policy)
         return
     if not Path(policy).is_file():
         raise ConfigError(policy, flag, "no such policy",
