@@ -143,15 +143,17 @@ def _table_rows(doc: str, name: str) -> tuple[int, int, dict[str, str]]:
 
 CASES = ROOT / "docs" / "bench-cases"  # every candidate on the held-out procedural cases
 SUITE = ROOT / "docs" / "bench-suite"  # the whole held-out suite: named courses and cases
+MPC_TC = "mpc:tuned,env.slip_limit=0.5"  # the MPC behind the pure policy's traction control
 CASE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure_filtered_mpc",
                  "ppo_pure_filtered_mpc_wide", "ppo_pure_filtered_mpc_wide_tc", "ppo_pure",
                  "ppo_residual", "ppo_residual_filtered", "ppo_pure_mixed", "ppo_pure_noise",
-                 "ppo_pure_mpc", "mpc:tuned", "stanley:tuned", "navigator:tuned")  # fmt: skip
+                 "ppo_pure_mpc", "mpc:tuned", MPC_TC, "stanley:tuned",
+                 "navigator:tuned")  # fmt: skip
 SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure_filtered_mpc",
                   "ppo_pure_filtered_mpc_wide", "ppo_pure_filtered_mpc_wide_tc",
-                  "ppo_residual_filtered", "mpc:tuned", "stanley:tuned",
+                  "ppo_residual_filtered", "mpc:tuned", MPC_TC, "stanley:tuned",
                   "navigator:tuned")  # fmt: skip
-BASELINES = ("navigator", "navigator:tuned", "stanley:tuned", "mpc:tuned")
+BASELINES = ("navigator", "navigator:tuned", "stanley:tuned", "mpc:tuned", MPC_TC)
 CASE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
                 "paired difference from `mpc:tuned`", "cross-track RMS m")  # fmt: skip
 CONDITION_COLUMNS = ("policy", "nominal", "heavy", "slippery", "noisy")
