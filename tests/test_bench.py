@@ -288,6 +288,18 @@ def test_segments_and_episodes_count_energy_on_one_basis():
     assert sum(s["bus_energy_kwh"] for s in segs) == pytest.approx(row["bus_energy_kwh"], rel=1e-6)
 
 
+def test_every_model_of_a_run_has_a_name_of_its_own_in_the_reports():
+    from skidsteer_env.bench.plots import label
+
+    models = ["assets/policies/ppo_pure/model.zip", "runs/v9/final_model.zip",
+              "runs/v9/selected_model.zip", "runs/v9/checkpoints/rl_model_100000_steps.zip",
+              "runs/v9/checkpoints/rl_model_200000_steps.zip",
+              "mpc:tuned,env.slip_limit=0.5"]  # fmt: skip
+    names = [label(m) for m in models]
+    assert len(set(names)) == len(models)
+    assert names[0] == "ppo_pure" and names[-1] == models[-1]  # the shipped tables' names
+
+
 def test_the_weakness_headline_reads_as_words():
     """Where a policy beats or trails the navigator, with the condition in words and its unit;
     "nowhere" said as such."""

@@ -18,9 +18,17 @@ SHOWN = {
 
 
 def label(policy: str) -> str:
-    """A policy's short name in legends (a model's folder, e.g. ppo_residual)."""
+    """A policy's short name in legends and tables: a tracker's name as given; a model's
+    folder for a ``model.zip`` (``ppo_residual``), the run and the file for another file of a
+    run, so that a run's models and checkpoints stay apart (``ppo-v25/final_model``,
+    ``ppo-v25/rl_model_200000_steps`` for ``ppo-v25/checkpoints/rl_model_200000_steps.zip``)."""
     path = Path(policy)
-    return path.parent.name or path.stem if path.suffix == ".zip" else policy
+    if path.suffix != ".zip":
+        return policy
+    if path.stem == "model":
+        return path.parent.name or path.stem
+    run = path.parent.parent if path.parent.name == "checkpoints" else path.parent
+    return f"{run.name}/{path.stem}" if run.name else path.stem
 
 
 def metrics_figure(summary: pd.DataFrame):
