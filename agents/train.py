@@ -390,7 +390,7 @@ def environments(run: Plan) -> tuple[Any, Any, dict[str, Any] | None]:
         if args.resume:
             venv = VecNormalize.load(str(normalisation_stats(Path(args.resume))), venv)
         elif run.start is not None:
-            venv = VecNormalize.load(str(run.start.stats), venv)
+            venv = run.start.normalised(venv)
         else:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)

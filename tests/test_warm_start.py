@@ -70,6 +70,45 @@ def test_a_warm_started_run_resumes_with_its_own_command(saved, tmp_path):
     assert PPO.load(tmp_path / "final_model.zip").num_timesteps == 128
 
 
+def test_a_warm_start_with_appended_extras_first_acts_as_the_saved_model(saved, tmp_path):
+    """A run whose observation_extras add error_integrals after the saved model's: the saved
+    weights with zero weights on the two appended entries (the learning rate 0 keeps them), so
+    its actions do not depend on them; the saved entries' statistics carry on, the appended
+    ones start at mean 0, variance 1 and are counted from there."""
+    from agents import train
+
+    args = ["--config", str(train.AGENTS / "ppo_pure.yaml"), "--out", str(tmp_path), *TINY,
+            "--set", f"init_from={saved}", "--set", "learning_rate=0.0", "--set",
+            "env.observation_extras=[previous_action,speed_ahead,error_integrals]"]  # fmt: skip
+    assert train.main(args) == 0
+    before, theirs = _params(saved)
+    after, ours = _params(tmp_path / "final_model.zip")
+    n = before.observation_space.shape[0]
+    assert after.observation_space.shape == (n + 2,)
+    for name, value in theirs.items():
+        if ours[name].shape != value.shape:  # the first layers take the observation
+            np.testing.assert_array_equal(ours[name][:, :n], value, err_msg=name)
+            assert np.all(ours[name][:, n:] == 0.0), name
+        else:
+            np.testing.assert_array_equal(ours[name], value, err_msg=name)
+    widened = sorted(k for k in theirs if ours[k].shape != theirs[k].shape)
+    assert widened == [f"mlp_extractor.{net}.0.weight" for net in ("policy_net", "value_net")]
+    obs = np.random.default_rng(0).normal(size=(5, n + 2)).astype(np.float32)
+    other = obs.copy()
+    other[:, n:] = 7.0
+    act = after.predict(obs, deterministic=True)[0]
+    np.testing.assert_array_equal(act, after.predict(other, deterministic=True)[0])
+    np.testing.assert_allclose(act, before.predict(obs[:, :n], deterministic=True)[0], atol=1e-6)
+    with open(saved.with_name("vecnormalize.pkl"), "rb") as f:
+        start = pickle.load(f).obs_rms
+    with open(tmp_path / "vecnormalize.pkl", "rb") as f:
+        end = pickle.load(f).obs_rms
+    assert end.mean.shape == (n + 2,) and end.count == pytest.approx(start.count + 64, abs=1.0)
+    # 64 more samples move the saved entries' means a little; the appended ones from 0
+    assert np.allclose(end.mean[:n], start.mean, atol=0.5)
+    assert np.all(end.var[n:] > 0.0) and np.all(np.isfinite(end.mean[n:]))
+
+
 @pytest.mark.parametrize(
     ("extra", "fragment"),
     [
