@@ -45,7 +45,7 @@ class AnchorConfig(TrainSection):
     KEY: ClassVar[str] = "anchor"
 
     expert: str = Field(
-        "navigator", description="a classical tracker or a residual model (ExpertLabels)"
+        "navigator", description="a tracker or a saved residual or pure model (ExpertLabels)"
     )
     weight: Number = number_field(
         1.0, 0.0, 100.0, "the cloning step's learning rate over PPO's at the first update",

@@ -16,11 +16,12 @@ that by labelling the states the learner itself visits:
   navigator in the worker, queried once per step, so its integrators follow the states seen;
   ``expert``: a classical tracker's policy name, e.g. ``navigator:slip_limit=0.5`` for the
   navigator with traction control, which keeps out of the soft-soil yaw limit cycle the
-  paper's navigator can fall into (``skidsteer_env.control.navigator``), or ``mpc:tuned``; or a
-  saved residual policy, whose navigator-plus-correction is then distilled). The expert reads
-  the simulator's true state, past any observation noise: a teacher with a privileged view,
-  whose labels the noisy learner cannot copy blindly (Chen et al. 2019, "Learning by
-  Cheating", CoRL);
+  paper's navigator can fall into (``skidsteer_env.control.navigator``), or ``mpc:tuned``; a
+  saved residual policy, whose navigator-plus-correction is then distilled; or a saved pure
+  policy of the run's action type and control rate, which labels from the observation its own
+  ``observation_extras`` make of the true state). The expert reads the simulator's true state,
+  past any observation noise: a teacher with a privileged view, whose labels the noisy
+  learner cannot copy blindly (Chen et al. 2019, "Learning by Cheating", CoRL);
 * the learner's mean action is fitted to all labels so far (mean squared error, ``epochs`` over
   the aggregate, Adam at ``learning_rate``);
 * with ``mirror``, each labelled state also enters the aggregate as its left-right mirror image
@@ -59,21 +60,24 @@ from agents.policies import (
 )
 from agents.settings import TrainSection
 from skidsteer_env.config.checked import Number, Whole, number_field, whole_field
+from skidsteer_env.envs.actions import make_action_type
 from skidsteer_env.envs.course_following import OBS_SIZE
+from skidsteer_env.envs.observations import ObservationLayout
 from skidsteer_env.envs.options import CourseFollowingConfig
 from skidsteer_env.errors import ConfigError
 
 Mirror = tuple[np.ndarray, np.ndarray, np.ndarray]  # CourseFollowingEnv.mirror_maps()
 EXPERTS = (
     "a classical tracker (navigator, stanley or mpc, [:KEY=VALUE,...|:tuned]) or a saved "
-    "residual model (action_type residual)"
+    "model with its config.yaml (a residual policy, or a pure one)"
 )
+DEFAULTS = CourseFollowingConfig.model_fields
 
 
-def residual_scale(path: str, key: str = "imitation.expert") -> float:
-    """The ``residual_scale`` of a saved residual model, read from its ``config.yaml``
-    (:func:`agents.policies.model_config`; a ConfigError naming ``key`` for a missing model or
-    one that is not a residual policy)."""
+def saved_expert_env(path: str, key: str = "imitation.expert") -> dict[str, Any]:
+    """The ``env`` section of a saved model's ``config.yaml``
+    (:func:`agents.policies.model_config`); a ConfigError naming ``key`` for a missing model or
+    config."""
     from pathlib import Path
 
     from skidsteer_env.config.base import load_yaml
@@ -82,17 +86,44 @@ def residual_scale(path: str, key: str = "imitation.expert") -> float:
     config = model_config(model)
     if not model.is_file() or not config.is_file():
         raise ConfigError("train.py", key, f"{path}: no model with a config.yaml", EXPERTS)
-    env = load_yaml(config).get("env") or {}
+    return load_yaml(config).get("env") or {}
+
+
+def is_residual_expert(path: str, key: str = "imitation.expert") -> bool:
+    """True for a saved residual model, False for a saved pure one (a ConfigError as
+    :func:`saved_expert_env`)."""
+    return saved_expert_env(path, key).get("action_type") == "residual"
+
+
+def residual_scale(path: str, key: str = "imitation.expert") -> float:
+    """The ``residual_scale`` of a saved residual model, read from its ``config.yaml``
+    (a ConfigError naming ``key`` for a missing model or one that is not a residual policy)."""
+    env = saved_expert_env(path, key)
     if env.get("action_type") != "residual":
         raise ConfigError("train.py", key, f"{path}: not a residual policy", EXPERTS)
-    return float(
-        env.get("residual_scale", CourseFollowingConfig.model_fields["residual_scale"].default)
-    )
+    return float(env.get("residual_scale", DEFAULTS["residual_scale"].default))
+
+
+def check_pure_expert(path: str, key: str = "imitation.expert") -> None:
+    """A ConfigError naming ``key`` unless the saved pure model takes the observation its
+    ``config.yaml`` describes (action type and observation extras)."""
+    env = saved_expert_env(path, key)
+    layout = _expert_layout(env)
+    shape = SB3Policy(path).model.observation_space.shape
+    if tuple(shape) != (layout.size,):
+        raise ConfigError("train.py", key, f"{path}: takes observations of shape {tuple(shape)}, "
+                          f"its config.yaml describes ({layout.size},)", EXPERTS)  # fmt: skip
+
+
+def _expert_layout(env: dict[str, Any]) -> ObservationLayout:
+    """The observation layout a saved pure model's ``env`` section describes."""
+    action = make_action_type(env.get("action_type", DEFAULTS["action_type"].default))
+    return ObservationLayout(action, env.get("observation_extras") or ())
 
 
 def check_expert(expert: Any, key: str) -> None:
     """A ConfigError naming ``key`` unless ``expert`` is a navigator's policy name with valid
-    settings or a saved residual model."""
+    settings, a saved residual model or a saved pure one that takes its described observation."""
     if not isinstance(expert, str):
         raise ConfigError("train.py", key, repr(expert), EXPERTS)
     if is_tracker(expert):
@@ -100,16 +131,32 @@ def check_expert(expert: Any, key: str) -> None:
         if tracker_env_options(expert):  # the expert labels in the run's environment
             raise ConfigError("train.py", key, f"{expert}: env.* options",
                               "the run's own env section for environment options")  # fmt: skip
-    else:
+    elif is_residual_expert(expert, key):
         residual_scale(expert, key)
+    else:
+        check_pure_expert(expert, key)
 
 
-def check_expert_for(expert: str, action_type: str, key: str = "imitation.expert") -> None:
-    """A ConfigError naming ``key`` when ``expert`` cannot label actions of ``action_type``: a
-    residual expert adds its correction to the two side torques, so it needs ``sides``."""
-    if not is_tracker(expert) and action_type != "sides":
-        raise ConfigError("train.py", key, f"a residual expert for {action_type}",
-                          "env.action_type sides")  # fmt: skip
+def check_expert_for(expert: str, env: dict[str, Any], key: str = "imitation.expert") -> None:
+    """A ConfigError naming ``key`` when ``expert`` cannot label the actions of a run with
+    environment options ``env``: a residual expert adds its correction to the two side torques,
+    so it needs ``sides``; a pure model's actions are labels only for its own action type and
+    control rate."""
+    if is_tracker(expert):
+        return
+    action_type = env.get("action_type", DEFAULTS["action_type"].default)
+    if is_residual_expert(expert, key):
+        if action_type != "sides":
+            raise ConfigError("train.py", key, f"a residual expert for {action_type}",
+                              "env.action_type sides")  # fmt: skip
+        return
+    theirs = saved_expert_env(expert, key)
+    for option in ("action_type", "control_rate"):
+        mine = env.get(option, DEFAULTS[option].default)
+        if theirs.get(option, DEFAULTS[option].default) != mine:
+            raise ConfigError("train.py", key, f"{expert}: {option} "
+                              f"{theirs.get(option, DEFAULTS[option].default)!r}, the run {mine!r}",
+                              f"a pure expert with the run's {option}")  # fmt: skip
 
 
 class ImitationConfig(TrainSection):
@@ -137,7 +184,7 @@ class ImitationConfig(TrainSection):
         False, description="add each state's left-right mirror image (and label) to the fit"
     )
     expert: str = Field(
-        "navigator", description="navigator[:KEY=VALUE,...] or a residual model (ExpertLabels)"
+        "navigator", description="a tracker or a saved residual or pure model (ExpertLabels)"
     )
 
     @field_validator("expert", mode="before")
@@ -158,16 +205,23 @@ class ExpertLabels(gym.Wrapper):
     drives the paper's navigator plus its correction: its observation is this environment's
     first 27 entries (the same quantities) and the navigator's torques, its action
     ``clip(navigator + residual_scale x correction)``, as ``CourseFollowingEnv`` applies it. A
-    residual expert needs ``action_type: sides``."""
+    residual expert needs ``action_type: sides``. Or a saved pure policy: its deterministic
+    action on the observation its own ``observation_extras`` make of the true state (no
+    noise, no estimator), whatever this environment's observation is."""
 
     def __init__(self, env: gym.Env, expert: str = "navigator") -> None:
         super().__init__(env)
         self.residual: SB3Policy | None = None
+        self.teacher: SB3Policy | None = None
         if is_tracker(expert):
             self.expert = NavigatorPolicy(env, tracker_config(expert), true_state=True)
+        elif not is_residual_expert(expert):
+            check_expert_for(expert, env.unwrapped.config.model_dump())
+            self.teacher = SB3Policy(expert)
+            self.layout = _expert_layout(saved_expert_env(expert))
         else:
             self.scale = residual_scale(expert)
-            check_expert_for(expert, env.unwrapped.config.action_type)
+            check_expert_for(expert, env.unwrapped.config.model_dump())
             self.expert = NavigatorPolicy(env, true_state=True)
             self.residual = SB3Policy(expert)
         self._new_episode = True
@@ -193,6 +247,10 @@ class ExpertLabels(gym.Wrapper):
     def _query(self) -> np.ndarray:
         start = np.array([self._new_episode])
         self._new_episode = False
+        if self.teacher is not None:
+            seen = self.layout.observe(self.env.unwrapped, None, 0.0)
+            action, _ = self.teacher.predict(seen[None], None, start, deterministic=True)
+            return action[0].astype(np.float32)
         action, _ = self.expert.predict(None, episode_start=start)
         if self.residual is None:
             return action

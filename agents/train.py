@@ -458,7 +458,7 @@ def _imitation(cfg: TrainSettings):
     if not cfg.normalize:  # the rounds read raw observations back from VecNormalize
         raise ConfigError("train.py", "imitation", "set with normalize: false", "normalize: true")
     imitation = ImitationConfig.from_mapping(cfg.imitation)
-    check_expert_for(imitation.expert, cfg.env.get("action_type", "sides"))
+    check_expert_for(imitation.expert, dict(cfg.env))
     return imitation
 
 
@@ -470,7 +470,7 @@ def _anchor(cfg: TrainSettings):
     from agents.imitation import check_expert_for
 
     anchor = AnchorConfig.from_mapping(cfg.anchor)
-    check_expert_for(anchor.expert, cfg.env.get("action_type", "sides"), "anchor.expert")
+    check_expert_for(anchor.expert, dict(cfg.env), "anchor.expert")
     return anchor
 
 

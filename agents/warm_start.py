@@ -11,8 +11,11 @@ normalisation statistics at mean 0, variance 1, so that it first acts exactly as
 Its normalisation statistics (``agents.policies.normalisation_stats``) come with it when the
 run normalises. ``init_log_std`` (PPO only) sets the policy's log standard deviation afterwards:
 the exploration noise a fine-tune starts with (the model's own, learned one, if unset).
-Everything is checked before the run writes anything. A resumed run (``--resume``, the same
-command) continues from its checkpoint and does not start from ``init_from`` again.
+With an ``imitation`` section the DAgger rounds start from the model (e.g. a student that starts
+as its teacher, widened by an extra input, then distilled from the teacher's privileged labels);
+``imitation.log_std`` then sets the exploration. Everything is checked before the run writes
+anything. A resumed run (``--resume``, the same command) continues from its checkpoint and does
+not start from ``init_from`` again.
 """
 
 from __future__ import annotations
@@ -102,9 +105,9 @@ def warm_start(cfg: TrainSettings) -> WarmStart | None:
         if log_std is not None:
             raise ConfigError("train.py", "init_log_std", repr(log_std), "with init_from only")
         return None
-    if cfg.imitation is not None:
-        raise ConfigError("train.py", "init_from", "set with an imitation section",
-                          "one start for the policy: init_from or imitation")  # fmt: skip
+    if cfg.imitation is not None and log_std is not None:
+        raise ConfigError("train.py", "init_log_std", "set with an imitation section",
+                          "imitation.log_std: the exploration after the rounds")  # fmt: skip
     if log_std is not None:
         ppo_only(cfg, "init_log_std")
     path = Path(cfg.init_from)

@@ -116,12 +116,32 @@ def test_a_residual_expert_labels_what_the_residual_policy_drives():
     assert len(by_labels) == 40 and np.abs(by_labels - by_navigator).max() > 1e-3
 
 
-def test_a_model_that_is_no_residual_policy_is_refused_as_the_expert(tmp_path):
+def test_a_pure_expert_labels_its_own_drive_from_the_true_state_under_noise():
+    """Labels from the shipped pure policy drive as that policy drives without noise, in a
+    learner's environment with noise and an observation of its own (error_integrals added):
+    the teacher reads its own observation of the true state. The same policy run on that
+    noisy observation drives otherwise."""
+    teacher = "assets/policies/ppo_pure/model.zip"
+    policy = SB3Policy(teacher)
+    clean = gym.make(ENV_ID, **(PURE | policy.env_kwargs))
+    by_teacher = _positions(clean, lambda obs: policy.predict(obs[None], deterministic=True)[0][0])
+    extras = [*policy.env_kwargs["observation_extras"], "error_integrals"]
+    noisy = PURE | policy.env_kwargs | {"observation_noise": 0.1, "observation_extras": extras}
+    labelled = ExpertLabels(gym.make(ENV_ID, **noisy), teacher)
+    by_labels = _positions(labelled, lambda _: labelled.expert_action())
+    assert len(by_labels) == 40
+    np.testing.assert_allclose(by_labels, by_teacher, rtol=0, atol=1e-9)
+    sensing = gym.make(ENV_ID, **(PURE | policy.env_kwargs | {"observation_noise": 0.1}))
+    by_sensing = _positions(sensing, lambda o: policy.predict(o[None], deterministic=True)[0][0])
+    assert np.abs(np.array(by_sensing) - np.array(by_teacher)).max() > 1e-3
+
+
+def test_a_saved_model_whose_observation_is_not_its_config_s_is_refused_as_the_expert(tmp_path):
     import shutil
 
     shutil.copy("assets/policies/ppo_residual/model.zip", tmp_path / "model.zip")
     (tmp_path / "config.yaml").write_text("env: {action_type: sides}\n")
-    with pytest.raises(ConfigError, match="not a residual policy"):
+    with pytest.raises(ConfigError, match="its config.yaml describes"):
         ImitationConfig(expert=str(tmp_path / "model.zip"))
 
 
@@ -144,6 +164,10 @@ def test_bad_imitation_settings_are_named(data, fragment):
     (["--set", "env.action_type=six", "--set",
       "imitation.expert=assets/policies/ppo_residual/model.zip"], "a residual expert for six"),
     (["--set", "imitation.expert=navigator:slip_limit=2"], "slip_limit"),
+    (["--set", "env.control_rate=10.0", "--set",
+      "imitation.expert=assets/policies/ppo_pure/model.zip"], "control_rate 20.0, the run 10.0"),
+    (["--set", "env.action_type=six", "--set",
+      "imitation.expert=assets/policies/ppo_pure/model.zip"], "action_type 'sides', the run 'six'"),
 ])  # fmt: skip
 def test_imitation_that_cannot_run_is_refused_before_anything_is_written(
     tmp_path, capsys, extra, fragment

@@ -130,7 +130,7 @@ def test_a_warm_start_that_cannot_fit_is_refused_before_anything_is_written(
     assert_refused(args, out, capsys, fragment)
 
 
-def test_init_log_std_and_imitation_need_init_from_alone(saved, tmp_path, capsys):
+def test_init_log_std_needs_init_from_and_no_imitation(saved, tmp_path, capsys):
     from agents import train
 
     out = tmp_path / "o"
@@ -139,8 +139,25 @@ def test_init_log_std_and_imitation_need_init_from_alone(saved, tmp_path, capsys
     assert train.main([*pure, "--set", "init_log_std=-3.0"]) == 2
     assert "init_log_std" in capsys.readouterr().err
     dagger = ["--config", str(train.AGENTS / "ppo_pure_dagger.yaml"), *base]
-    assert train.main([*dagger, "--set", f"init_from={saved}"]) == 2
-    assert "imitation" in capsys.readouterr().err
+    assert train.main([*dagger, "--set", f"init_from={saved}", "--set", "init_log_std=-3"]) == 2
+    assert "imitation.log_std" in capsys.readouterr().err
     assert train.main([*pure, "--set", f"init_from={saved.with_name('missing.zip')}"]) == 2
     assert "no model" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_dagger_rounds_start_from_the_init_from_model(saved, tmp_path):
+    """With init_from and an imitation section the rounds fit the saved model, not a fresh
+    network: a fit with learning rate ~0 leaves the saved weights (the log std aside, which
+    imitation.log_std sets)."""
+    from agents import train
+
+    args = ["--config", str(train.AGENTS / "ppo_pure_dagger.yaml"), "--out", str(tmp_path),
+            *TINY, "--set", f"init_from={saved}", "--set", "imitation.rounds=1",
+            "--set", "imitation.steps_per_round=64", "--set", "imitation.learning_rate=1.0e-12",
+            "--set", "imitation.critic_epochs=0", "--set", "learning_rate=0.0"]  # fmt: skip
+    assert train.main(args) == 0
+    _, theirs = _params(saved)
+    _, ours = _params(tmp_path / "imitation_model.zip")
+    for name in ("mlp_extractor.policy_net.0.weight", "action_net.weight", "value_net.weight"):
+        np.testing.assert_allclose(ours[name], theirs[name], rtol=0, atol=1e-6, err_msg=name)
