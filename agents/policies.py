@@ -275,6 +275,13 @@ class SB3Policy:
     Locomotion", MIG) compare this kind of symmetry by construction with the mirror loss
     (``mirror_ppo``). Deterministic actions only (a stochastic call raises ValueError: the
     average of two samples is not a sample of the policy).
+
+    ``noise_free_policy: PATH`` in that ``config.yaml`` (relative to its folder) schedules two
+    networks by the sensors' noise: where the observation's ``noise_std`` entry is 0 the saved
+    model at PATH acts (on the observation without that entry), elsewhere this one, e.g. a
+    student distilled under noise from that teacher (``agents.imitation``) that leaves the
+    teacher's noise-free driving exactly as it was. This model's ``observation_extras`` must be
+    PATH's followed by ``noise_std``, its other environment options PATH's.
     """
 
     ENV_KEYS = ("action_type", "residual_scale", "control_rate", "observation_extras", "reward",
@@ -298,6 +305,7 @@ class SB3Policy:
             raise ValueError(f"{path} is not a PPO or SAC model: {last}")
         self.env_kwargs: dict[str, Any] = {}
         self.mirror: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.noise_free: SB3Policy | None = None  # acts where the noise_std entry is 0
         config = model_config(path)
         if config.is_file():
             from skidsteer_env.config.base import load_yaml
@@ -307,6 +315,9 @@ class SB3Policy:
             self.env_kwargs = {k: env[k] for k in self.ENV_KEYS if k in env}
             self.mirror = _mirror_if_asked(settings.get("mirror_average", False), config,
                                            self.env_kwargs)  # fmt: skip
+            if settings.get("noise_free_policy") is not None:
+                self.noise_free = _noise_free_policy(settings["noise_free_policy"], config,
+                                                     self.env_kwargs)  # fmt: skip
         self.obs_rms = None
         stats = normalisation_stats(path)
         if stats.is_file():
@@ -318,6 +329,19 @@ class SB3Policy:
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = np.asarray(observation, dtype=np.float32)
+        if self.noise_free is None:
+            return self._own_predict(obs, state, episode_start, deterministic)
+        clean = obs[..., -1] == 0.0  # the noise_std entry, last
+        if not np.any(clean):
+            return self._own_predict(obs, state, episode_start, deterministic)
+        teacher, state = self.noise_free.predict(obs[..., :-1], state, episode_start, deterministic)
+        if np.all(clean):
+            return teacher, state
+        own, _ = self._own_predict(obs, None, episode_start, deterministic)
+        return np.where(clean[..., None], teacher, own).astype(own.dtype), state
+
+    def _own_predict(self, obs: np.ndarray, state: Any, episode_start: Any, deterministic: bool):
+        """This model's action (mirror-averaged where its config says so)."""
         if self.mirror is None:
             return self._predict(self._normalised(obs), state, episode_start, deterministic)
         if not deterministic:
@@ -373,6 +397,54 @@ class SB3Policy:
             -self.clip_obs,
             self.clip_obs,
         ).astype(np.float32)
+
+
+def _noise_free_policy(value: Any, config: Path, env_kwargs: dict[str, Any]) -> SB3Policy:
+    """The ``noise_free_policy`` a ``config.yaml`` names (class docstring), loaded; a
+    ConfigError naming the file where it is missing or does not fit this model."""
+    key = "noise_free_policy"
+    path = config.parent / str(value)
+    if not isinstance(value, str) or not path.is_file():
+        raise ConfigError(str(config), key, repr(value), "a saved model's path, from this folder")
+    teacher = SB3Policy(path)
+    if teacher.noise_free is not None:
+        raise ConfigError(str(config), key, f"{value} schedules a policy of its own",
+                          "a model without noise_free_policy")  # fmt: skip
+    extras = [*(teacher.env_kwargs.get("observation_extras") or ()), "noise_std"]
+    if list(env_kwargs.get("observation_extras") or ()) != extras:
+        raise ConfigError(str(config), "env.observation_extras", f"not {value}'s and noise_std",
+                          str(extras))  # fmt: skip
+    mine, theirs = _meaning(env_kwargs), _meaning(teacher.env_kwargs)
+    differ = sorted(k for k in mine if mine[k] != theirs[k])
+    if differ:
+        raise ConfigError(str(config), f"env.{differ[0]}", f"not {value}'s",
+                          repr(theirs[differ[0]]))  # fmt: skip
+    return teacher
+
+
+def _meaning(env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The options of ``env_kwargs`` (:attr:`SB3Policy.ENV_KEYS` but the observation extras)
+    with the environment's defaults where unset."""
+    from skidsteer_env.envs.options import CourseFollowingConfig
+
+    keys = set(SB3Policy.ENV_KEYS) - {"observation_extras"}
+    given = {k: v for k, v in env_kwargs.items() if k in keys}
+    return CourseFollowingConfig(**given).model_dump(include=keys)
+
+
+def policy_files(model: str | os.PathLike) -> list[Path]:
+    """The files a saved model's actions depend on: the zip, the ``config.yaml`` and the
+    statistics read beside it, and those of its ``noise_free_policy`` (those that exist)."""
+    path = Path(model)
+    config = model_config(path)
+    files = [path, config, normalisation_stats(path)]
+    if config.is_file():
+        from skidsteer_env.config.base import load_yaml
+
+        other = (load_yaml(config) or {}).get("noise_free_policy")
+        if isinstance(other, str):
+            files += policy_files(config.parent / other)
+    return [f for f in files if f.is_file()]
 
 
 def _mirror_if_asked(value: Any, config: Path, env_kwargs: dict[str, Any]):

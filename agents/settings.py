@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Annotated, Any, ClassVar
 
-from pydantic import Field, PlainValidator, StrictBool, model_validator
+from pydantic import Field, PlainValidator, StrictBool, StrictStr, model_validator
 
 from skidsteer_env.config import checked
 from skidsteer_env.config.base import KeyedValueError
@@ -132,6 +132,9 @@ class TrainSettings(TrainSection):
     command: list[str] | None = Field(None, description="the command that wrote config.yaml")
     mirror_average: StrictBool | None = Field(
         None, description="a saved policy acts as its mirror average (agents/policies.py)"
+    )
+    noise_free_policy: StrictStr | None = Field(
+        None, description="a saved policy's model where there is no noise (agents/policies.py)"
     )
 
     @model_validator(mode="after")

@@ -528,6 +528,25 @@ def test_error_integrals_sum_the_speed_and_lateral_errors_until_their_limits():
     env.close()
 
 
+def test_the_noise_std_extra_is_each_episode_s_drawn_std_and_carries_no_noise():
+    """With the std drawn at each reset, the ``noise_std`` entry is that episode's std over 0.1
+    at every step (it is a data sheet's figure, not a sensed quantity), 0 in a noise-free
+    episode; the sensed entries do carry the noise."""
+    env = gym.make(ENV_ID, course="flat", target_speed=4.0, max_distance=100.0,
+                   observation_extras=["noise_std"],
+                   randomise={"observation_noise": 0.1, "noise_free_fraction": 0.3})  # fmt: skip
+    seen = []
+    for seed in range(8):
+        obs, info = env.reset(seed=seed)
+        std = info["conditions"]["observation_noise"]
+        seen.append(std)
+        for _ in range(5):
+            assert obs[-1] == pytest.approx(std / 0.1, abs=1e-6)
+            obs, *_ = env.step(np.zeros(2, dtype=np.float32))
+    assert min(seen) == 0.0 and max(seen) > 0.01 and len(set(seen)) > 3
+    env.close()
+
+
 def _mirrored_starts(**kwargs):
     """Two environments on the flat straight, the second started as the mirror image of the
     first (0.4 m left and 3 deg to the left, and the same to the right), at 3 m/s."""

@@ -125,13 +125,7 @@ def policy_digest(policy: str) -> str:
     the SHA-256 of a saved model's zip and the files read beside it."""
     if policy == REFERENCE:
         return REFERENCE
-    from agents.policies import (
-        model_config,
-        normalisation_stats,
-        tracker_config,
-        tracker_env_options,
-        tracker_name,
-    )
+    from agents.policies import policy_files, tracker_config, tracker_env_options, tracker_name
 
     if (name := tracker_name(policy)) is not None:
         # the estimator decides nothing without noise: the key names it only under noise
@@ -145,8 +139,7 @@ def policy_digest(policy: str) -> str:
 
     # absolute, not resolved: a policy folder may link another's model beside its own config
     path = Path(policy).absolute()
-    parts = [path, model_config(path), normalisation_stats(path)]
-    return _digest(tuple((str(p), p.stat().st_mtime_ns) for p in parts if p.is_file()))
+    return _digest(tuple((str(p), p.stat().st_mtime_ns) for p in policy_files(path)))
 
 
 def estimates_state(policy: str) -> bool:

@@ -54,6 +54,7 @@ swap |
 | +2 | `previous_action` | the last action (0 at the start); 6 entries with six | 1 | swap |
 | +5 | `speed_ahead` | the speed target at the look-ahead points | / 25 m/s | + |
 | +2 | `error_integrals` | speed and lateral error integrals (below) | / 10 m/s s, 5 m s | + - |
+| +1 | `noise_std` | the episode's observation-noise std | / 0.1 | + |
 
 The speed target is the course's or the ``speed_profile`` option's profile, or
 ``target_speed``. ``error_integrals`` are the time integrals of the speed error (target less the
@@ -61,7 +62,9 @@ speed along the path) and of the lateral error, each clamped to +-its scale: wha
 terms of a PI controller act on (the navigator integrates its speed and yaw-rate errors); a
 feed-forward network of the current state alone cannot remove a steady error whose cause it does
 not observe (a grade, soft soil, a mass other than the nominal; Astrom and Murray 2008,
-"Feedback Systems", Ch. 10). They start at zero at each reset.
+"Feedback Systems", Ch. 10). They start at zero at each reset. ``noise_std`` is what the
+sensors' data sheet says of this episode's noise (the ``observation_noise`` std, below), not a
+reading: a policy can weigh its observation by it.
 
 ``observation_noise`` (default 0): Gaussian noise of that standard deviation (in the scaled units
 above) on entries 0-26, the sensed ones, drawn from a generator seeded at each reset (the same
@@ -461,6 +464,11 @@ class CourseFollowingEnv(HoldsWorld, gym.Env):
             state = self.sim.state
             self._estimated = (state, self._estimator.estimate(self.sensed_state))
         return self._estimated[1]
+
+    @property
+    def noise_std(self) -> float:
+        """This episode's observation-noise std, in the observation's scaled units (0: none)."""
+        return self._noise_std
 
     @property
     def sensor_noise(self) -> dict[str, np.ndarray] | None:

@@ -30,7 +30,8 @@ from skidsteer_env.wheels import WHEELS
 LOOKAHEAD_M = (5.0, 10.0, 15.0, 20.0, 25.0)  # the look-ahead points along the path, m
 LOOKAHEAD = np.array(LOOKAHEAD_M)
 OBSERVATION_LIMIT = 10.0  # each entry is clipped to +-this
-OBSERVATION_EXTRAS = ("previous_action", "speed_ahead", "error_integrals")  # optional blocks
+OBSERVATION_EXTRAS = ("previous_action", "speed_ahead", "error_integrals", "noise_std")
+NOISE_SCALE = 0.1  # the noise_std entry: the episode's observation-noise std over this
 # each wheel's mirror image: the wheel of the other side on the same axle (LF <-> RF, ...)
 WHEEL_MIRROR = tuple(WHEELS.index({"L": "R", "R": "L"}[n[0]] + n[1:]) for n in WHEELS.names)
 
@@ -176,6 +177,10 @@ def extra_block(name: str, n_act: int, action_swap: tuple[int, ...]) -> Block:
         return Block(name, "speed and lateral error integrals (below)", INTEGRAL_LIMITS, "",
                      attrgetter("task.integrals"), (1.0, -1.0), sensed=False,
                      scale_note="/ 10 m/s s, 5 m s")
+    if name == "noise_std":  # what the sensors' data sheet says, not what they read
+        return Block(name, "the episode's observation-noise std", (NOISE_SCALE,), "",
+                     attrgetter("noise_std"), (1.0,), sensed=False,
+                     scale_note=f"/ {NOISE_SCALE:g}")
     # fmt: on
     raise ValueError(f"unknown observation extra {name!r}")  # options.py checks them first
 
