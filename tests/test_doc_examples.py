@@ -145,13 +145,15 @@ CASES = ROOT / "docs" / "bench-cases"  # every candidate on the held-out procedu
 SUITE = ROOT / "docs" / "bench-suite"  # the whole held-out suite: named courses and cases
 MPC_TC = "mpc:tuned,env.slip_limit=0.5"  # the MPC behind the pure policy's traction control
 CASE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure_filtered_mpc",
-                 "ppo_pure_filtered_mpc_wide", "ppo_pure_filtered_mpc_wide_tc", "ppo_pure",
+                 "ppo_pure_filtered_mpc_wide", "ppo_pure_filtered_mpc_wide_tc",
+                 "ppo_pure_filtered_mpc_wide_tc_distilled", "ppo_pure",
                  "ppo_residual", "ppo_residual_filtered", "ppo_pure_mixed", "ppo_pure_noise",
                  "ppo_pure_mpc", "mpc:tuned", MPC_TC, "stanley:tuned",
                  "navigator:tuned")  # fmt: skip
 SUITE_POLICIES = ("ppo_pure_filtered", "ppo_pure_filtered_mixed", "ppo_pure_filtered_mpc",
                   "ppo_pure_filtered_mpc_wide", "ppo_pure_filtered_mpc_wide_tc",
-                  "ppo_residual_filtered", "mpc:tuned", MPC_TC, "stanley:tuned",
+                  "ppo_pure_filtered_mpc_wide_tc_distilled", "ppo_residual_filtered",
+                  "mpc:tuned", MPC_TC, "stanley:tuned",
                   "navigator:tuned")  # fmt: skip
 BASELINES = ("navigator", "navigator:tuned", "stanley:tuned", "mpc:tuned", MPC_TC)
 CASE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
@@ -159,7 +161,7 @@ CASE_COLUMNS = ("policy", "success", "IQM", "mean", "optimality gap",
 CONDITION_COLUMNS = ("policy", "nominal", "heavy", "slippery", "noisy")
 PARTS = (*load_suite("heldout").courses, "procedural", "overall")
 NAMED_COLUMNS = ("policy", *PARTS)
-PURE = "ppo_pure_filtered_mpc_wide_tc"  # the best pure policy, against each classical baseline
+PURE = "ppo_pure_filtered_mpc_wide_tc_distilled"  # the best pure policy, against each baseline
 VERSUS_COLUMNS = (f"{PURE} minus", *PARTS)
 
 

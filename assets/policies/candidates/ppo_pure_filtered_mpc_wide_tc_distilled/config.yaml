@@ -1,0 +1,122 @@
+algo: ppo
+env:
+  course: random
+  random_difficulty: 1.0
+  random_length: 400.0
+  control_rate: 20.0
+  max_episode_time: 150.0
+  randomise:
+    mass: 0.25
+    friction: 0.35
+    soil: 0.5
+    soc: 0.5
+    speed: 0.3
+    observation_noise: 0.1
+    noise_free_fraction: 0.25
+  start_perturbation:
+    lateral_m: 0.5
+    heading_deg: 3.0
+    speed_m_s: 1.0
+  observation_extras:
+  - previous_action
+  - speed_ahead
+  - noise_std
+  reward:
+    energy: 5.0
+    overspeed: 1.0
+    underspeed: 1.0
+    cross_track: 0.0
+    cross_track_per_metre: 15.0
+  state_estimator: true
+  slip_limit: 0.5
+imitation:
+  rounds: 6
+  steps_per_round: 15000
+  beta: 0.3
+  epochs: 10
+  batch_size: 256
+  learning_rate: 1.0e-05
+  log_std: -2.0
+  critic_epochs: 10
+  expert: assets/policies/candidates/ppo_pure_filtered_mpc_wide_tc/model.zip
+  mirror: true
+eval_suite: validation
+eval_freq: 1000000
+checkpoint_freq: 1000000
+normalize: true
+policy: MlpPolicy
+learning_rate: 0.0001
+n_steps: 2048
+batch_size: 512
+n_epochs: 5
+gamma: 0.995
+gae_lambda: 0.95
+clip_range: 0.1
+target_kl: 0.02
+ent_coef: 0.0
+net_arch:
+- 256
+- 256
+log_std_init: -2.0
+init_from: assets/policies/candidates/ppo_pure_filtered_mpc_wide_tc/model.zip
+mirror_average: true
+command:
+- train.py
+- --algo
+- ppo
+- --config
+- agents/ppo_pure_dagger.yaml
+- --total-timesteps
+- '2048'
+- --n-envs
+- '2'
+- --seed
+- '40'
+- --out
+- /work/runs/d1
+- --set
+- init_from=assets/policies/candidates/ppo_pure_filtered_mpc_wide_tc/model.zip
+- --set
+- imitation.expert=assets/policies/candidates/ppo_pure_filtered_mpc_wide_tc/model.zip
+- --set
+- imitation.rounds=6
+- --set
+- imitation.steps_per_round=15000
+- --set
+- imitation.beta=0.3
+- --set
+- imitation.learning_rate=1.0e-5
+- --set
+- imitation.mirror=true
+- --set
+- imitation.log_std=-2.0
+- --set
+- env.reward.cross_track=0.0
+- --set
+- env.reward.cross_track_per_metre=15.0
+- --set
+- env.reward.underspeed=1.0
+- --set
+- env.randomise.observation_noise=0.1
+- --set
+- env.randomise.noise_free_fraction=0.25
+- --set
+- env.randomise.mass=0.25
+- --set
+- env.randomise.friction=0.35
+- --set
+- env.randomise.soil=0.5
+- --set
+- env.state_estimator=true
+- --set
+- env.slip_limit=0.5
+- --set
+- eval_freq=1000000
+- --set
+- checkpoint_freq=1000000
+- --set
+- mirror_average=true
+- --set
+- env.observation_extras=[previous_action,speed_ahead,noise_std]
+- --no-progress
+noise_free_policy: ../ppo_pure_filtered_mpc_wide_tc/model.zip
