@@ -150,12 +150,12 @@ def check_expert_for(expert: str, env: dict[str, Any], key: str = "imitation.exp
             raise ConfigError("train.py", key, f"a residual expert for {action_type}",
                               "env.action_type sides")  # fmt: skip
         return
-    theirs = saved_expert_env(expert, key)
+    saved = saved_expert_env(expert, key)
     for option in ("action_type", "control_rate"):
         mine = env.get(option, DEFAULTS[option].default)
-        if theirs.get(option, DEFAULTS[option].default) != mine:
-            raise ConfigError("train.py", key, f"{expert}: {option} "
-                              f"{theirs.get(option, DEFAULTS[option].default)!r}, the run {mine!r}",
+        theirs = saved.get(option, DEFAULTS[option].default)
+        if theirs != mine:
+            raise ConfigError("train.py", key, f"{expert}: {option} {theirs!r}, the run {mine!r}",
                               f"a pure expert with the run's {option}")  # fmt: skip
 
 
@@ -213,17 +213,16 @@ class ExpertLabels(gym.Wrapper):
         super().__init__(env)
         self.residual: SB3Policy | None = None
         self.teacher: SB3Policy | None = None
+        check_expert_for(expert, env.unwrapped.config.model_dump())
         if is_tracker(expert):
             self.expert = NavigatorPolicy(env, tracker_config(expert), true_state=True)
-        elif not is_residual_expert(expert):
-            check_expert_for(expert, env.unwrapped.config.model_dump())
-            self.teacher = SB3Policy(expert)
-            self.layout = _expert_layout(saved_expert_env(expert))
-        else:
+        elif is_residual_expert(expert):
             self.scale = residual_scale(expert)
-            check_expert_for(expert, env.unwrapped.config.model_dump())
             self.expert = NavigatorPolicy(env, true_state=True)
             self.residual = SB3Policy(expert)
+        else:
+            self.teacher = SB3Policy(expert)
+            self.layout = _expert_layout(self.teacher.env_kwargs)
         self._new_episode = True
         self._obs: np.ndarray | None = None
         self._label: np.ndarray | None = None  # the current state's, once asked for

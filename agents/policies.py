@@ -403,8 +403,8 @@ def _noise_free_policy(value: Any, config: Path, env_kwargs: dict[str, Any]) -> 
     """The ``noise_free_policy`` a ``config.yaml`` names (class docstring), loaded; a
     ConfigError naming the file where it is missing or does not fit this model."""
     key = "noise_free_policy"
-    path = config.parent / str(value)
-    if not isinstance(value, str) or not path.is_file():
+    path = noise_free_path(config, value)
+    if path is None or not path.is_file():
         raise ConfigError(str(config), key, repr(value), "a saved model's path, from this folder")
     teacher = SB3Policy(path)
     if teacher.noise_free is not None:
@@ -432,6 +432,12 @@ def _meaning(env_kwargs: dict[str, Any]) -> dict[str, Any]:
     return CourseFollowingConfig(**given).model_dump(include=keys)
 
 
+def noise_free_path(config: Path, value: Any) -> Path | None:
+    """Where a ``config.yaml``'s ``noise_free_policy`` points (relative to its folder), or None
+    for a value that is no path."""
+    return config.parent / value if isinstance(value, str) else None
+
+
 def policy_files(model: str | os.PathLike) -> list[Path]:
     """The files a saved model's actions depend on: the zip, the ``config.yaml`` and the
     statistics read beside it, and those of its ``noise_free_policy`` (those that exist)."""
@@ -441,9 +447,9 @@ def policy_files(model: str | os.PathLike) -> list[Path]:
     if config.is_file():
         from skidsteer_env.config.base import load_yaml
 
-        other = (load_yaml(config) or {}).get("noise_free_policy")
-        if isinstance(other, str):
-            files += policy_files(config.parent / other)
+        other = noise_free_path(config, load_yaml(config).get("noise_free_policy"))
+        if other is not None:
+            files += policy_files(other)
     return [f for f in files if f.is_file()]
 
 

@@ -170,12 +170,12 @@ def _appended_entries(path: Path, env_options: dict[str, Any], theirs: tuple[int
     """Entries this run's observation has after the saved model's: where the model's
     ``config.yaml`` names its ``observation_extras`` and this run's are those followed by more,
     and the shapes say so; else 0 (the shapes must then agree)."""
-    import yaml
+    from skidsteer_env.config.base import load_yaml
 
     config = model_config(path)
     if tuple(theirs) == tuple(ours) or not config.is_file():
         return 0
-    saved_env = (yaml.safe_load(config.read_text()) or {}).get("env") or {}
+    saved_env = load_yaml(config).get("env") or {}
     before = list(saved_env.get("observation_extras") or [])
     now = list(env_options.get("observation_extras") or [])
     if len(now) <= len(before) or now[: len(before)] != before:
